@@ -1,0 +1,55 @@
+"""Algorithms and suites are plugins found through entry points; built-ins register the same way."""
+
+from __future__ import annotations
+
+from functools import cache
+from importlib.metadata import entry_points
+from typing import Any
+
+from harness.errors import HarnessError
+
+ALGORITHM_GROUP = "harness.algorithms"
+SUITE_GROUP = "harness.suites"
+
+
+@cache
+def _plugins(group: str) -> dict[str, Any]:
+    found: dict[str, Any] = {}
+    for ep in entry_points(group=group):
+        try:
+            found[ep.name] = ep.load()
+        except Exception as exc:  # a broken third-party plugin must not take the harness down
+            raise HarnessError(f"plugin {ep.name!r} ({ep.value}) in {group} failed to load: {exc}") from exc
+    return dict(sorted(found.items()))
+
+
+def _lookup(group: str, kind: str, name: str) -> Any:
+    plugins = _plugins(group)
+    if name not in plugins:
+        raise HarnessError(f"unknown {kind} {name!r}; valid choices: {', '.join(plugins) or '(none installed)'}")
+    return plugins[name]
+
+
+def algorithms() -> dict[str, Any]:
+    return _plugins(ALGORITHM_GROUP)
+
+
+def suites() -> dict[str, Any]:
+    return _plugins(SUITE_GROUP)
+
+
+def get_algorithm(name: str) -> Any:
+    return _lookup(ALGORITHM_GROUP, "algorithm", name)
+
+
+def get_suite(name: str) -> Any:
+    return _lookup(SUITE_GROUP, "suite", name)
+
+
+def suite_of_task(task: str) -> Any:
+    """The suite that declares `task` (task names are unique across suites)."""
+    for suite in suites().values():
+        if task in suite.tasks:
+            return suite
+    every = [t for s in suites().values() for t in s.tasks]
+    raise HarnessError(f"unknown task {task!r}; valid choices: {', '.join(every)}")

@@ -1,0 +1,155 @@
+"""Append-only results store of one run directory.
+
+Layout of a run directory `DIR`:
+
+    DIR/manifest.json                    command, resolved configs, versions, git revision, machine
+    DIR/rows/<cell_id>/<step:010d>.json  one evaluation row, written once, atomically (temp + rename)
+    DIR/done/<cell_id>.json              written last, atomically: the cell is finished
+    DIR/failed/<cell_id>.json            the cell failed: reason, step, attempt (traceback in logs/)
+    DIR/logs/<cell_id>.log               the cell's log and tracebacks
+    DIR/checkpoints/<cell_id>.pkl        the cell's latest training checkpoint (for resume)
+
+Rows are never rewritten: a resumed cell only adds rows for steps it has not written yet. Readers
+(`load_results`) see one row per (cell, evaluation step).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Iterable
+
+import pandas as pd
+
+from harness.errors import HarnessError
+from harness.paths import atomic_path
+
+ROW_COLUMNS = ("cell_id", "suite", "task", "algo", "overrides", "seed", "profile", "step", "score", "final")
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One (task, algorithm variant, config overrides, seed) of a grid."""
+
+    suite: str
+    task: str
+    algo: str
+    seed: int
+    profile: str
+    overrides: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def overrides_str(self) -> str:
+        return ",".join(f"{k}={v}" for k, v in self.overrides)
+
+    @property
+    def cell_id(self) -> str:
+        extra = "" if not self.overrides else "__" + self.overrides_str.replace("/", "_").replace("=", "-")
+        return f"{self.task}__{self.algo}{extra}__seed{self.seed}"
+
+
+@dataclass(frozen=True)
+class Row:
+    """One evaluation of one cell at one training step."""
+
+    cell: Cell
+    step: int
+    score: float
+    final: bool
+    per_task: dict[str, float] = field(default_factory=dict)  # eval-task name -> score
+    metrics: dict[str, float] = field(default_factory=dict)  # training metrics at that step
+    wall_time_s: float = 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        c = self.cell
+        return {
+            "cell_id": c.cell_id, "suite": c.suite, "task": c.task, "algo": c.algo,
+            "overrides": c.overrides_str, "seed": c.seed, "profile": c.profile,
+            "step": self.step, "score": self.score, "final": self.final,
+            **{f"task/{k}": v for k, v in self.per_task.items()},
+            **{f"metric/{k}": v for k, v in self.metrics.items()},
+            "wall_time_s": self.wall_time_s,
+        }
+
+
+def _write_json(path: Path, payload: dict[str, Any]) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(payload, sort_keys=True, default=str) + "\n")
+
+
+class ResultsStore:
+    def __init__(self, root: Path) -> None:
+        self.root = Path(root)
+
+    def row_path(self, cell: Cell, step: int) -> Path:
+        return self.root / "rows" / cell.cell_id / f"{step:010d}.json"
+
+    def write_row(self, row: Row) -> None:
+        """Append one row; a row that already exists is left untouched (resume never rewrites)."""
+        path = self.row_path(row.cell, row.step)
+        if not path.exists():
+            _write_json(path, row.to_json())
+
+    def written_steps(self, cell: Cell) -> set[int]:
+        d = self.root / "rows" / cell.cell_id
+        return {int(p.stem) for p in d.glob("*.json")} if d.exists() else set()
+
+    def mark_done(self, cell: Cell, info: dict[str, Any]) -> None:
+        _write_json(self.root / "done" / f"{cell.cell_id}.json", {"cell": asdict(cell), **info})
+        failed = self.root / "failed" / f"{cell.cell_id}.json"
+        if failed.exists():
+            failed.unlink()
+
+    def is_done(self, cell: Cell) -> bool:
+        return (self.root / "done" / f"{cell.cell_id}.json").exists()
+
+    def mark_failed(self, cell: Cell, reason: str, info: dict[str, Any]) -> None:
+        _write_json(self.root / "failed" / f"{cell.cell_id}.json", {"cell": asdict(cell), "reason": reason, **info})
+
+    def log_path(self, cell: Cell) -> Path:
+        path = self.root / "logs" / f"{cell.cell_id}.log"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def checkpoint_path(self, cell: Cell) -> Path:
+        return self.root / "checkpoints" / f"{cell.cell_id}.pkl"
+
+    def write_manifest(self, manifest: dict[str, Any]) -> None:
+        """The first run writes manifest.json; a resume appends its own to manifest-resumes.jsonl."""
+        path = self.root / "manifest.json"
+        if not path.exists():
+            _write_json(path, manifest)
+        else:
+            with open(self.root / "manifest-resumes.jsonl", "a") as f:
+                f.write(json.dumps(manifest, sort_keys=True, default=str) + "\n")
+
+
+def _read_rows(root: Path) -> Iterable[dict[str, Any]]:
+    for path in sorted((root / "rows").glob("*/*.json")):
+        row = json.loads(path.read_text())
+        row["run_dir"] = str(root)
+        yield row
+
+
+def load_results(dirs: Iterable[Path]) -> pd.DataFrame:
+    """All evaluation rows of one or more run directories, one row per (cell, step)."""
+    rows = []
+    for d in map(Path, dirs):
+        if not (d / "rows").exists() and not (d / "manifest.json").exists():
+            raise HarnessError(f"{d} is not a run directory (no manifest.json or rows/); pass a `harness run --out` dir")
+        rows.extend(_read_rows(d))
+    frame = pd.DataFrame(rows)
+    if frame.empty:
+        frame = pd.DataFrame(columns=[*ROW_COLUMNS, "run_dir"])
+    return frame
+
+
+def load_failures(dirs: Iterable[Path]) -> pd.DataFrame:
+    """One row per failed cell: its identity, reason and the step it failed at."""
+    rows = []
+    for d in map(Path, dirs):
+        for path in sorted((d / "failed").glob("*.json")):
+            payload = json.loads(path.read_text())
+            rows.append({**payload.pop("cell"), **payload, "cell_id": path.stem, "run_dir": str(d)})
+    return pd.DataFrame(rows)

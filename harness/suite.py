@@ -1,0 +1,84 @@
+"""What a suite is: its tasks, how to get each task's dataset, how to evaluate on it, its profiles.
+
+A suite is a plugin found through the entry-point group `harness.suites`. The engine only talks to
+suites through this interface, so a new benchmark needs no change anywhere else.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from harness.data.dataset import GoalDataset
+
+PROFILES = ("paper", "cpu", "smoke")
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Training/evaluation budget of one profile of one suite.
+
+    `paper` reproduces the papers' settings (GPU/cluster scale); `cpu` is reduced so a real grid
+    finishes on a laptop; `smoke` runs in seconds and is for tests only (its numbers mean nothing).
+    """
+
+    name: str
+    train_steps: int
+    eval_every: int
+    eval_episodes: int  # per evaluation task
+    dataset: dict[str, Any] = field(default_factory=dict)  # suite-specific dataset size options
+
+
+@dataclass(frozen=True)
+class EvalTask:
+    """One fixed evaluation task (e.g. a start/goal pair); `options` are passed to the env's reset."""
+
+    name: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+@runtime_checkable
+class EvalEnv(Protocol):
+    """One evaluation environment, seen through the three calls the batched evaluator needs."""
+
+    max_episode_steps: int
+
+    def reset(self, task: EvalTask, seed: int) -> tuple[np.ndarray, np.ndarray]:
+        """Start an episode of `task`; return (observation, goal observation fed to the agent)."""
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool]:
+        """Apply an action; return (observation, progress in [0, 1], episode over?).
+
+        progress is 1.0 on success for reaching tasks, or the fraction of subtasks done (kitchen).
+        """
+
+
+@runtime_checkable
+class Suite(Protocol):
+    name: str
+    description: str
+    tasks: tuple[str, ...]
+    profiles: dict[str, Profile]
+
+    def dataset(self, task: str, profile: str) -> GoalDataset:
+        """Return the task's dataset: generate it, load the file the user placed, or raise
+        DatasetError naming the expected file and the command that provides it."""
+
+    def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:
+        """The fixed evaluation tasks of `task`."""
+
+    def make_env(self, task: str) -> EvalEnv:
+        """A fresh evaluation env for `task`."""
+
+    def score(self, progress: np.ndarray) -> float:
+        """Normalise per-episode final progress into the suite's score (e.g. success rate x 100)."""
+
+    def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
+        """Per-task hyper-parameter overrides the papers use (e.g. HIQL waysteps 50 on ultra)."""
+
+
+def default_score(progress: np.ndarray) -> float:
+    """Success rate (or mean completed fraction) x 100."""
+    return float(np.mean(progress) * 100.0)
