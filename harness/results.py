@@ -16,9 +16,10 @@ Rows are never rewritten: a resumed cell only adds rows for steps it has not wri
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import pandas as pd
 
@@ -137,7 +138,7 @@ def load_results(dirs: Iterable[Path]) -> pd.DataFrame:
     rows = []
     for d in map(Path, dirs):
         if not (d / "rows").exists() and not (d / "manifest.json").exists():
-            raise HarnessError(f"{d} is not a run directory (no manifest.json or rows/); pass a `harness run --out` dir")
+            raise HarnessError(f"{d} is not a run directory (no manifest.json or rows/); pass a `harness run` --out dir")
         rows.extend(_read_rows(d))
     frame = pd.DataFrame(rows)
     if frame.empty:

@@ -1,0 +1,220 @@
+"""The hierarchical family: HIQL (Park et al., 2023) and HGCBC, one code path, two configs.
+
+HIQL: a goal-conditioned value V(s, g) learned with IQL's expectile loss (Eq. 11 of the RD-HRL
+paper), a high-level policy pi^h(phi(s, s_{t+H}) | s, g) trained with AWR on
+A^h = V(s_{t+H}, g) - V(s_t, g) (Eq. 3) and a low-level policy pi^l(a | s, phi(s, s_{t+H})) trained
+with AWR on A^l = V(s_{t+1}, s_{t+H}) - V(s_t, s_{t+H}) (Eq. 4). phi is the value's goal
+representation (dim 10, concatenation type), length-normalised.
+HGCBC: the same hierarchy without a value (AWR temperatures 0 = behaviour cloning), the high
+level predicting the raw state s_{t+H}.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from functools import cache
+
+import jax
+import jax.numpy as jnp
+
+from algorithms.common.networks import (
+    AgentState,
+    GaussianHead,
+    GoalValue,
+    apply_gradients,
+    awr_weights,
+    expectile_loss,
+    gaussian_log_prob,
+    gaussian_sample,
+    length_normalize,
+    new_state,
+)
+from harness.data.samplers import GoalSampling, Tables, hiql_batch
+from harness.plugin import Algorithm, Spec
+
+
+@dataclass(frozen=True)
+class HierarchicalConfig:
+    lr: float = 3e-4
+    batch_size: int = 1024
+    value_hidden_dims: tuple[int, ...] = (512, 512, 512)
+    actor_hidden_dims: tuple[int, ...] = (256, 256)
+    layer_norm: bool = True
+    discount: float = 0.99
+    tau: float = 0.005
+    expectile: float = 0.7
+    low_alpha: float = 1.0  # AWR temperature beta of the low level
+    high_alpha: float = 1.0  # AWR temperature beta of the high level
+    rep_dim: int | None = 10  # None: no goal representation; pi^h predicts raw states
+    waysteps: int = 25  # H
+    train_value: bool = True  # False = HGCBC (no value; pure hierarchical BC)
+    value_p_curgoal: float = 0.2
+    value_p_trajgoal: float = 0.5
+    value_p_randomgoal: float = 0.3
+    high_p_randomgoal: float = 0.3
+
+    def sampling(self) -> GoalSampling:
+        return GoalSampling(
+            value_p_curgoal=self.value_p_curgoal, value_p_trajgoal=self.value_p_trajgoal,
+            value_p_randomgoal=self.value_p_randomgoal, high_p_randomgoal=self.high_p_randomgoal,
+            discount=self.discount, waysteps=self.waysteps,
+        )
+
+
+def profiles(paper: HierarchicalConfig) -> dict[str, HierarchicalConfig]:
+    """paper: HIQL's published settings; cpu: 2x256 nets, batch 256; smoke: tiny."""
+    return {
+        "paper": paper,
+        "cpu": dataclasses.replace(paper, batch_size=256, value_hidden_dims=(256, 256)),
+        "smoke": dataclasses.replace(paper, batch_size=64, value_hidden_dims=(32, 32), actor_hidden_dims=(32, 32)),
+    }
+
+
+@dataclass(frozen=True)
+class HierarchicalNets:
+    value: GoalValue
+    high_actor: GaussianHead
+    low_actor: GaussianHead
+
+
+@cache
+def networks(cfg: HierarchicalConfig, obs_dim: int, action_dim: int) -> HierarchicalNets:
+    high_out = cfg.rep_dim if cfg.rep_dim is not None else obs_dim
+    return HierarchicalNets(
+        value=GoalValue(cfg.value_hidden_dims, ensemble=2, layer_norm=cfg.layer_norm, rep_dim=cfg.rep_dim),
+        high_actor=GaussianHead(cfg.actor_hidden_dims, high_out),
+        low_actor=GaussianHead(cfg.actor_hidden_dims, action_dim),
+    )
+
+
+def init_params(key: jax.Array, nets: HierarchicalNets, obs_dim: int, action_dim: int, cfg: HierarchicalConfig) -> dict:
+    k_v, k_h, k_l = jax.random.split(key, 3)
+    obs = jnp.zeros((1, obs_dim))
+    low_goal = jnp.zeros((1, cfg.rep_dim if cfg.rep_dim is not None else obs_dim))
+    return {
+        "value": nets.value.init(k_v, obs, obs),
+        "high_actor": nets.high_actor.init(k_h, obs, obs),
+        "low_actor": nets.low_actor.init(k_l, obs, low_goal),
+    }
+
+
+def init(key: jax.Array, spec: Spec, config: HierarchicalConfig) -> AgentState:
+    nets = networks(config, spec.obs_dim, spec.action_dim)
+    params = init_params(key, nets, spec.obs_dim, spec.action_dim, config)
+    return new_state(params, ["value"], config.lr, config, spec.obs_dim, spec.action_dim)
+
+
+def state_networks(state: AgentState) -> HierarchicalNets:
+    return networks(state.config, state.obs_dim, state.action_dim)
+
+
+def pairs(*xs: tuple[jax.Array, jax.Array]) -> tuple[jax.Array, jax.Array]:
+    """Stack several (observations, goals) sets into one batch for a single network call."""
+    return jnp.concatenate([o for o, _ in xs]), jnp.concatenate([g for _, g in xs])
+
+
+def value_loss(value_params: dict, target_params: dict, nets: HierarchicalNets, batch: dict,
+               cfg: HierarchicalConfig) -> tuple[jax.Array, dict]:
+    """Eq. (11) with IQL's expectile loss and the min/mean of the twin target (HIQL)."""
+    b = batch["observations"].shape[0]
+    goals = batch["value_goals"]
+    obs, goals = pairs((batch["next_observations"], goals), (batch["observations"], goals))
+    target_v = nets.value.apply(target_params, obs, goals)  # one call for both target evaluations
+    next_v1, next_v2 = target_v[0, :b], target_v[1, :b]
+    v_t = target_v[:, b:].mean(0)
+    discount_mask = cfg.discount * batch["masks"]
+    adv = batch["rewards"] + discount_mask * jnp.minimum(next_v1, next_v2) - v_t
+    v1, v2 = nets.value.apply(value_params, batch["observations"], batch["value_goals"])
+    loss1 = expectile_loss(adv, batch["rewards"] + discount_mask * next_v1 - v1, cfg.expectile).mean()
+    loss2 = expectile_loss(adv, batch["rewards"] + discount_mask * next_v2 - v2, cfg.expectile).mean()
+    return loss1 + loss2, {"value_loss": loss1 + loss2, "v_mean": (v1 + v2).mean() / 2, "adv_mean": adv.mean()}
+
+
+def goal_values(nets: HierarchicalNets, value_params: dict, obs: jax.Array, goals: jax.Array) -> jax.Array:
+    return nets.value.apply(value_params, obs, goals).mean(0)
+
+
+def representation(nets: HierarchicalNets, value_params: dict, obs: jax.Array, goals: jax.Array) -> jax.Array:
+    return nets.value.apply(value_params, obs, goals, method=GoalValue.representation)
+
+
+def actor_losses(params: dict, nets: HierarchicalNets, batch: dict, cfg: HierarchicalConfig,
+                 high_goals: jax.Array, high_targets: jax.Array) -> tuple[jax.Array, dict]:
+    """AWR for pi^l (Eq. 4) and pi^h (Eq. 3, conditioned on `high_goals`); the value is frozen here."""
+    obs = batch["observations"]
+    low_goals = batch["low_actor_goals"]
+    vp = jax.lax.stop_gradient(params["value"])
+    b = obs.shape[0]
+    if cfg.train_value:
+        v = goal_values(nets, vp, *pairs((obs, low_goals), (batch["next_observations"], low_goals),
+                                         (obs, high_goals), (high_targets, high_goals)))
+        low_adv, high_adv = v[b:2 * b] - v[:b], v[3 * b:] - v[2 * b:3 * b]
+    else:
+        low_adv = high_adv = jnp.zeros(b)
+    low_w, high_w = awr_weights(low_adv, cfg.low_alpha), awr_weights(high_adv, cfg.high_alpha)
+    reps = jax.lax.stop_gradient(representation(nets, vp, *pairs((obs, low_goals), (obs, high_targets))))
+    low_rep, target_rep = reps[:b], reps[b:]
+    low_mean = nets.low_actor.apply(params["low_actor"], obs, low_rep)
+    low_loss = -(low_w * gaussian_log_prob(low_mean, batch["actions"])).mean()
+    high_mean = nets.high_actor.apply(params["high_actor"], obs, high_goals)
+    high_loss = -(high_w * gaussian_log_prob(high_mean, target_rep)).mean()
+    metrics = {"low_actor_loss": low_loss, "high_actor_loss": high_loss, "low_adv": low_adv.mean(),
+               "high_adv": high_adv.mean(), "low_bc_mse": jnp.square(low_mean - batch["actions"]).mean()}
+    return low_loss + high_loss, metrics
+
+
+def hierarchical_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, dict]:
+    cfg, nets = state.config, state_networks(state)
+    loss, metrics = actor_losses(params, nets, batch, cfg, batch["high_actor_goals"], batch["high_actor_targets"])
+    if cfg.train_value:
+        v_loss, v_metrics = value_loss(params["value"], state.target_params["value"], nets, batch, cfg)
+        loss, metrics = loss + v_loss, {**metrics, **v_metrics}
+    return loss, metrics
+
+
+def update(state: AgentState, batch: dict) -> tuple[AgentState, dict]:
+    grads, metrics = jax.grad(hierarchical_loss, has_aux=True)(state.params, state, batch)
+    return apply_gradients(state, grads, state.config.lr, ["value"], state.config.tau), metrics
+
+
+def act_towards(state: AgentState, obs: jax.Array, high_goal: jax.Array, key: jax.Array,
+                temperature: jax.Array | float) -> jax.Array:
+    """pi^h proposes the subgoal (its representation) for `high_goal`; pi^l acts towards it."""
+    nets = state_networks(state)
+    k_high, k_low = jax.random.split(key)
+    sub = gaussian_sample(k_high, nets.high_actor.apply(state.params["high_actor"], obs, high_goal), temperature)
+    if state.config.rep_dim is not None:
+        sub = length_normalize(sub)
+    return act_low(state, obs, sub, k_low, temperature)
+
+
+def act_low(state: AgentState, obs: jax.Array, low_goal_rep: jax.Array, key: jax.Array,
+            temperature: jax.Array | float) -> jax.Array:
+    mean = state_networks(state).low_actor.apply(state.params["low_actor"], obs, low_goal_rep)
+    return jnp.clip(gaussian_sample(key, mean, temperature), -1.0, 1.0)
+
+
+def act(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
+        temperature: jax.Array | float) -> jax.Array:
+    return act_towards(state, obs, goal, key, temperature)
+
+
+def sample(key: jax.Array, tables: Tables, config: HierarchicalConfig) -> dict:
+    return hiql_batch(key, tables, config.batch_size, config.sampling())
+
+
+HIQL = Algorithm(
+    name="hiql",
+    description="HIQL: IQL value + high-level policy over phi(s_{t+H}) + low-level policy (Park et al., 2023)",
+    configs=profiles(HierarchicalConfig()),
+    init=init, update=update, act=act, sample=sample,
+)
+
+HGCBC = Algorithm(
+    name="hgcbc",
+    description="Hierarchical GCBC: pi^h imitates s_{t+H}, pi^l imitates actions (AWR temperatures 0, no value)",
+    configs=profiles(HierarchicalConfig(low_alpha=0.0, high_alpha=0.0, rep_dim=None, train_value=False,
+                                        high_p_randomgoal=0.0)),
+    init=init, update=update, act=act, sample=sample,
+)

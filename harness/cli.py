@@ -1,0 +1,164 @@
+"""`harness`: list / data / run / report. User errors end in one line and a non-zero exit code."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from harness.errors import HarnessError
+
+
+def _csv(text: str) -> list[str]:
+    return [t for t in text.split(",") if t]
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from harness import registry
+
+    if args.what == "algorithms":
+        for name, algo in registry.algorithms().items():
+            print(f"{name:14s} {algo.description}")
+    elif args.what == "suites":
+        for name, suite in registry.suites().items():
+            print(f"{name:14s} {suite.description} ({len(suite.tasks)} tasks)")
+    else:
+        suites = [registry.get_suite(args.suite)] if args.suite else list(registry.suites().values())
+        for suite in suites:
+            for task in suite.tasks:
+                print(f"{suite.name:12s} {task}")
+    return 0
+
+
+def _suite_and_dataset(task: str, profile: str):  # noqa: ANN202 - internal helper
+    from harness.registry import suite_of_task
+
+    suite = suite_of_task(task)
+    if profile not in suite.profiles:
+        raise HarnessError(f"unknown profile {profile!r}; valid: {', '.join(suite.profiles)}")
+    return suite, suite.dataset(task, profile)
+
+
+def cmd_data(args: argparse.Namespace) -> int:
+    from harness.data import views
+
+    started = time.time()
+    suite, dataset = _suite_and_dataset(args.task, args.profile)
+    if args.action == "generate":
+        elapsed = time.time() - started
+        print(f"{args.task} [{args.profile}]: {dataset.size} transitions, {dataset.num_episodes} episodes "
+              f"ready in {elapsed:.1f}s")
+    elif args.action == "info":
+        print(views.describe(dataset))
+    elif args.action == "plot":
+        out = views.plot_dataset(dataset, Path(args.out))
+        print(f"wrote {out}")
+    elif args.action == "regions":
+        print(views.regions_report(dataset, Path(args.out), args.n_clusters, args.min_future_clusters, args.seed))
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from harness.grid import GridOptions, expand_cells, run_grid, validate
+
+    if args.seed_list:
+        seeds = [int(s) for s in _csv(args.seed_list)]
+    else:
+        seeds = list(range(args.seeds))
+    algos = _csv(args.algos)
+    tasks = validate(args.suite, _csv(args.tasks) if args.tasks else None, algos, args.profile)
+    cells = expand_cells(args.suite, tasks, algos, seeds, args.profile, args.set or [])
+    out = Path(args.out or f"runs/{args.suite}-{time.strftime('%Y%m%d-%H%M%S')}")
+    opts = GridOptions(out=out, address=args.address, cpus=args.cpus, gpus=args.gpus, retries=args.retries,
+                       train_steps=args.steps, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
+                       quiet=args.quiet)
+    return run_grid(cells, opts, sys.argv[1:])
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from harness.report import render_report
+
+    text = render_report([Path(d) for d in args.dirs], fmt=args.format, preset=args.preset, mode=args.mode,
+                         rows_axis=args.rows, reference=args.reference,
+                         plots_dir=Path(args.plots) if args.plots else None)
+    if args.output:
+        Path(args.output).write_text(text)
+        print(f"wrote {args.output}")
+    else:
+        print(text)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="harness", description="Offline goal-conditioned hierarchical RL benchmark")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    ls = sub.add_parser("list", help="list algorithms, suites or tasks")
+    ls.add_argument("what", choices=["algorithms", "suites", "tasks"])
+    ls.add_argument("--suite")
+    ls.set_defaults(func=cmd_list)
+
+    data = sub.add_parser("data", help="generate / inspect / plot datasets")
+    dsub = data.add_subparsers(dest="action", required=True)
+    for action, text in [("generate", "make (or reuse) a task's dataset"), ("info", "print a dataset's statistics"),
+                         ("plot", "draw the maze and the dataset's trajectories"),
+                         ("regions", "cluster states, show transition regions (paper Fig. 4)")]:
+        d = dsub.add_parser(action, help=text)
+        d.add_argument("task")
+        d.add_argument("--profile", default="cpu")
+        if action in ("plot", "regions"):
+            d.add_argument("--out", required=True, help="output PNG")
+        if action == "regions":
+            d.add_argument("--n-clusters", default="60", help="an integer, or 'auto' (Appendix C WCSS rule)")
+            d.add_argument("--min-future-clusters", type=int, default=3)
+            d.add_argument("--seed", type=int, default=0)
+        d.set_defaults(func=cmd_data)
+
+    run = sub.add_parser("run", help="train and evaluate a task x algorithm x seed grid")
+    run.add_argument("--suite", required=True)
+    run.add_argument("--tasks", help="comma-separated (default: all of the suite's tasks)")
+    run.add_argument("--algos", required=True, help="comma-separated algorithm names")
+    run.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1")
+    run.add_argument("--seed-list", help="explicit comma-separated seeds")
+    run.add_argument("--profile", default="cpu", choices=["paper", "cpu", "smoke"])
+    run.add_argument("--out", help="run directory (default runs/<suite>-<timestamp>); re-use it to resume")
+    run.add_argument("--set", action="append", help="ALGO.FIELD=V1[,V2...] config override / sweep axis")
+    run.add_argument("--address", help="Ray cluster address (ray://host:port or auto); default: local Ray")
+    run.add_argument("--cpus", type=float, default=1.0, help="CPUs per cell")
+    run.add_argument("--gpus", type=float, default=0.0, help="GPUs per cell")
+    run.add_argument("--retries", type=int, default=0, help="retry a failed cell this many times")
+    run.add_argument("--steps", type=int, help="override the profile's training steps")
+    run.add_argument("--eval-every", type=int, help="override the profile's evaluation interval")
+    run.add_argument("--eval-episodes", type=int, help="override the profile's episodes per evaluation task")
+    run.add_argument("--quiet", action="store_true")
+    run.set_defaults(func=cmd_run)
+
+    rep = sub.add_parser("report", help="tables (Markdown/LaTeX/CSV), statistics and plots from run dirs")
+    rep.add_argument("dirs", nargs="+")
+    rep.add_argument("--format", default="markdown", choices=["markdown", "latex", "csv"])
+    rep.add_argument("--preset", default="main", help="main | ablation | sweep | hgcbc")
+    rep.add_argument("--mode", default="final", choices=["final", "best"])
+    rep.add_argument("--rows", default="task", choices=["task", "algo"])
+    rep.add_argument("--reference", choices=["paper"])
+    rep.add_argument("--plots", help="directory for PNG/PDF figures")
+    rep.add_argument("--output", help="write the table to this file")
+    rep.set_defaults(func=cmd_report)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except HarnessError as exc:
+        print(f"harness: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("harness: interrupted; re-run the same command to resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,201 @@
+"""The seed x task x algorithm grid, scheduled with Ray (a local Ray by default, a cluster by address).
+
+Each task's dataset and each distinct `prepare` result are made once on the driver and shared with
+every cell through Ray's object store. Cells write their rows into the run directory themselves
+(for a cluster, `--out` must be on a filesystem every node sees). Finished cells are skipped on a
+re-run, interrupted ones resume from their checkpoint.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+import traceback
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+from harness.cell import Budget, budget_for, prepare, resolve_config, run_cell
+from harness.errors import HarnessError
+from harness.registry import get_algorithm, get_suite
+from harness.results import Cell, ResultsStore
+
+# Each cell gets `cpus` cores: XLA/BLAS thread pools are sized to match so cells do not oversubscribe.
+THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+VERSIONED = ("rdhrl-harness", "jax", "jaxlib", "flax", "optax", "numpy", "mujoco", "ogbench", "gymnasium",
+             "gymnasium-robotics", "minari", "ray", "scikit-learn", "pandas", "torch")
+
+
+def parse_sets(sets: Sequence[str], algos: Sequence[str]) -> dict[str, list[tuple[str, list[str]]]]:
+    """`--set algo.key=v1,v2` -> {algo: [(key, [v1, v2])]}; `all.key=...` applies to every algo."""
+    axes: dict[str, list[tuple[str, list[str]]]] = {a: [] for a in algos}
+    for item in sets:
+        head, sep, values = item.partition("=")
+        owner, dot, key = head.partition(".")
+        if not sep or not dot or not key or not values:
+            raise HarnessError(f"malformed --set {item!r}; expected ALGO.FIELD=V1[,V2,...], e.g. hiql.waysteps=10,25")
+        if owner != "all" and owner not in axes:
+            raise HarnessError(f"--set {item!r} names algorithm {owner!r}, not in --algos; valid: all, {', '.join(algos)}")
+        for algo in algos if owner == "all" else [owner]:
+            axes[algo].append((key, values.split(",")))
+    return axes
+
+
+def expand_cells(suite: str, tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int], profile: str,
+                 sets: Sequence[str] = ()) -> list[Cell]:
+    """All cells of the grid, each config override combination validated up front."""
+    axes = parse_sets(sets, algos)
+    cells = []
+    for task, algo in itertools.product(tasks, algos):
+        keys = [k for k, _ in axes[algo]]
+        for combo in itertools.product(*[v for _, v in axes[algo]]):
+            overrides = tuple(zip(keys, combo))
+            for seed in seeds:
+                cell = Cell(suite, task, algo, seed, profile, overrides)
+                resolve_config(cell)  # unknown field / bad value: one line, before anything runs
+                cells.append(cell)
+    return cells
+
+
+def validate(suite_name: str, tasks: Sequence[str] | None, algos: Sequence[str], profile: str) -> list[str]:
+    suite = get_suite(suite_name)
+    for algo in algos:
+        get_algorithm(algo)
+    if profile not in suite.profiles:
+        raise HarnessError(f"unknown profile {profile!r} for suite {suite_name}; valid: {', '.join(suite.profiles)}")
+    chosen = list(tasks) if tasks else list(suite.tasks)
+    for task in chosen:
+        if task not in suite.tasks:
+            raise HarnessError(f"unknown task {task!r} in suite {suite_name}; valid choices: {', '.join(suite.tasks)}")
+    return chosen
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for name in VERSIONED:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            continue
+    return out
+
+
+def git_revision() -> str:
+    try:
+        root = Path(__file__).resolve().parent.parent
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=5)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, timeout=5)
+        return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "") if rev.returncode == 0 else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def manifest(cells: Sequence[Cell], budgets: dict[str, Budget], argv: Sequence[str]) -> dict[str, Any]:
+    return {
+        "command": " ".join(["harness", *argv]),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "git_revision": git_revision(),
+        "versions": _versions(),
+        "machine": {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()},
+        "cells": {c.cell_id: {"cell": asdict(c), "config": asdict(resolve_config(c)),
+                              "budget": asdict(budgets[c.cell_id])} for c in cells},
+    }
+
+
+def _config_key(task: str, algo: str, config: Any) -> str:
+    text = json.dumps({"task": task, "algo": algo, "config": asdict(config)}, sort_keys=True, default=str)
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def _cell_task(cell: Cell, out: str, dataset: Any, prepared: Any, budget: Budget) -> dict[str, Any]:
+    """Body of one Ray task: never raises; failures are recorded in the store."""
+    store = ResultsStore(Path(out))
+    try:
+        last = run_cell(cell, store, dataset, prepared, budget)
+        store.mark_done(cell, last)
+        return {"status": "done", **last}
+    except Exception as exc:  # the grid goes on; the reason and traceback are kept
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        with open(store.log_path(cell), "a") as log:
+            log.write(traceback.format_exc())
+        store.mark_failed(cell, reason, {"error_type": type(exc).__name__, "step": getattr(exc, "step", None)})
+        return {"status": "failed", "reason": reason}
+
+
+@dataclass
+class GridOptions:
+    out: Path
+    address: str | None = None
+    cpus: float = 1.0
+    gpus: float = 0.0
+    retries: int = 0
+    train_steps: int | None = None
+    eval_every: int | None = None
+    eval_episodes: int | None = None
+    quiet: bool = False
+
+
+def _thread_env(cpus: float) -> dict[str, str]:
+    n = str(max(1, int(cpus)))
+    env = dict.fromkeys(THREAD_VARS, n)
+    env["XLA_FLAGS"] = f"--xla_cpu_multi_thread_eigen={'true' if int(cpus) > 1 else 'false'} " \
+                       f"intra_op_parallelism_threads={n}"
+    return env
+
+
+def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> int:
+    """Run every unfinished cell; return 0 if all finished, 1 if any failed."""
+    import ray
+
+    from harness.progress import GridProgress
+
+    store = ResultsStore(opts.out)
+    budgets = {c.cell_id: budget_for(c, opts.train_steps, opts.eval_every, opts.eval_episodes) for c in cells}
+    store.write_manifest(manifest(cells, budgets, argv))
+    todo = [c for c in cells if not store.is_done(c)]
+    view = GridProgress(store, cells, quiet=opts.quiet)
+    if not todo:
+        view.finish()
+        return 0
+    ray.init(address=opts.address, include_dashboard=False, log_to_driver=False, configure_logging=False,
+             runtime_env={"env_vars": _thread_env(opts.cpus)})
+    try:
+        local = {c.task: get_suite(c.suite).dataset(c.task, c.profile) for c in todo}  # once per task
+        datasets = {task: ray.put(data) for task, data in local.items()}
+        prepared: dict[str, Any] = {}
+        for c in todo:  # once per distinct (task, algorithm, config)
+            key = _config_key(c.task, c.algo, resolve_config(c))
+            if key not in prepared:
+                prepared[key] = ray.put(prepare(get_algorithm(c.algo), local[c.task], resolve_config(c)))
+        remote = ray.remote(num_cpus=opts.cpus, num_gpus=opts.gpus, max_retries=0)(_cell_task)
+
+        def submit(c: Cell) -> Any:
+            key = _config_key(c.task, c.algo, resolve_config(c))
+            return remote.remote(c, str(opts.out), datasets[c.task], prepared[key], budgets[c.cell_id])
+
+        pending = {submit(c): (c, 0) for c in todo}
+        while pending:
+            ready, _ = ray.wait(list(pending), timeout=1.0)
+            view.refresh(running=[c for c, _ in pending.values()])
+            for ref in ready:
+                cell, attempt = pending.pop(ref)
+                try:
+                    result = ray.get(ref)
+                except Exception as exc:  # worker crashed (e.g. killed for memory)
+                    result = {"status": "failed", "reason": f"worker died: {type(exc).__name__}"}
+                    store.mark_failed(cell, result["reason"], {"error_type": type(exc).__name__})
+                if result["status"] == "failed" and attempt < opts.retries:
+                    pending[submit(cell)] = (cell, attempt + 1)
+        view.finish()
+    finally:
+        ray.shutdown()
+    return 1 if any(not store.is_done(c) for c in cells) else 0

@@ -1,0 +1,97 @@
+"""The algorithm plugin contract.
+
+A plugin is an `Algorithm` value exposed through the entry-point group `harness.algorithms`:
+
+    init(key, spec, config)                    -> state
+    update(state, batch)                       -> (state, metrics)     pure, jittable
+    act(state, obs, goal, key, temperature)    -> actions              batched
+    sample(key, tables, config)                -> batch                the goal sampling it needs
+    prepare(dataset, config)                   -> Prepared (optional)  offline pre-processing
+
+`configs[profile]` are frozen dataclasses with the plugin's defaults per profile. The engine owns
+jit, lax.scan, vmap over seeds, checkpoints and NaN detection; a plugin with `jax=False` (e.g. a
+PyTorch one) gets numpy batches, one `update` per call, and nothing jitted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from harness.data.dataset import GoalDataset
+from harness.errors import HarnessError
+
+
+@dataclass(frozen=True)
+class Spec:
+    """What `init` may know about the data: shapes, plus the dataset-derived output of `prepare`."""
+
+    obs_dim: int
+    action_dim: int
+    prepared: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """Output of `prepare`: per-transition arrays added to the sampling tables, plus other info."""
+
+    tables: Mapping[str, np.ndarray] = field(default_factory=dict)
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    name: str
+    description: str
+    configs: Mapping[str, Any]  # profile -> frozen config dataclass
+    init: Callable[..., Any]
+    update: Callable[..., Any]
+    act: Callable[..., Any]
+    sample: Callable[..., Any]
+    prepare: Callable[[GoalDataset, Any], Prepared] | None = None
+    jax: bool = True
+
+    def config(self, profile: str, overrides: Mapping[str, Any] | None = None) -> Any:
+        if profile not in self.configs:
+            raise HarnessError(f"algorithm {self.name!r} has no profile {profile!r}; valid: {', '.join(self.configs)}")
+        return apply_overrides(self.configs[profile], overrides or {}, owner=self.name)
+
+
+def _coerce(value: Any, annotation: Any, name: str) -> Any:
+    """Turn a command-line string into the type of the config field."""
+    if not isinstance(value, str):
+        return value
+    origin = typing.get_origin(annotation)
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if value.lower() in ("none", "null") and type(None) in typing.get_args(annotation):
+        return None
+    if origin in (tuple, list) or annotation in (tuple, list):
+        inner = args[0] if args else int
+        return tuple(_coerce(v, inner, name) for v in value.replace("x", ":").replace(":", " ").split())
+    if args and origin is not None:  # Optional[X] / X | None
+        annotation = args[0]
+    try:
+        if annotation is bool:
+            if value.lower() not in ("true", "false", "1", "0"):
+                raise ValueError(value)
+            return value.lower() in ("true", "1")
+        return annotation(value)
+    except (TypeError, ValueError) as exc:
+        raise HarnessError(f"bad value {value!r} for config field {name!r} (expected {annotation})") from exc
+
+
+def apply_overrides(config: Any, overrides: Mapping[str, Any], owner: str) -> Any:
+    """dataclasses.replace with validation and string coercion; unknown keys are one-line errors."""
+    fields = {f.name: f for f in dataclasses.fields(config)}
+    hints = typing.get_type_hints(type(config))
+    changes = {}
+    for key, value in overrides.items():
+        if key not in fields:
+            raise HarnessError(f"{owner} has no config field {key!r}; valid: {', '.join(sorted(fields))}")
+        changes[key] = _coerce(value, hints[key], key)
+    return dataclasses.replace(config, **changes)

@@ -1,0 +1,72 @@
+"""Live view of a grid: cells done / running / failed / left, step and last score of running cells, ETA."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Sequence
+
+from rich.console import Console
+from rich.live import Live
+from rich.table import Table
+
+from harness.results import Cell, ResultsStore
+
+
+class GridProgress:
+    def __init__(self, store: ResultsStore, cells: Sequence[Cell], quiet: bool = False) -> None:
+        self.store, self.cells, self.started = store, list(cells), time.time()
+        self.initially_done = sum(store.is_done(c) for c in cells)
+        self.console = Console(stderr=True)
+        self.live = Live(console=self.console, refresh_per_second=2) if sys.stderr.isatty() and not quiet else None
+        self.quiet = quiet
+        self.reported: set[str] = set()
+        if self.live is not None:
+            self.live.start()
+
+    def _last(self, cell: Cell) -> tuple[int, float | None]:
+        steps = sorted(self.store.written_steps(cell))
+        if not steps:
+            return 0, None
+        row = json.loads(self.store.row_path(cell, steps[-1]).read_text())
+        return steps[-1], row["score"]
+
+    def _counts(self, running: Sequence[Cell]) -> dict[str, int]:
+        done = sum(self.store.is_done(c) for c in self.cells)
+        failed = sum((self.store.root / "failed" / f"{c.cell_id}.json").exists() for c in self.cells)
+        return {"done": done, "running": len(running), "failed": failed,
+                "left": len(self.cells) - done - len(running)}
+
+    def _eta(self, done: int) -> str:
+        new = done - self.initially_done
+        left = len(self.cells) - done
+        if new <= 0 or left <= 0:
+            return "-"
+        return f"{(time.time() - self.started) / new * left:.0f}s"
+
+    def refresh(self, running: Sequence[Cell]) -> None:
+        counts = self._counts(running)
+        if self.live is not None:
+            table = Table(title=" | ".join(f"{k} {v}" for k, v in counts.items()) + f" | ETA {self._eta(counts['done'])}")
+            for col in ("cell", "step", "last score"):
+                table.add_column(col)
+            for c in running:
+                step, score = self._last(c)
+                table.add_row(c.cell_id, str(step), "-" if score is None else f"{score:.1f}")
+            self.live.update(table)
+        elif not self.quiet:
+            for c in self.cells:
+                if c.cell_id not in self.reported and self.store.is_done(c):
+                    self.reported.add(c.cell_id)
+                    step, score = self._last(c)
+                    self.console.print(f"done {c.cell_id}: step {step} score {score} "
+                                       f"({counts['done']}/{len(self.cells)} done, {counts['failed']} failed)")
+
+    def finish(self) -> None:
+        self.refresh([])
+        if self.live is not None:
+            self.live.stop()
+        counts = self._counts([])
+        self.console.print(f"grid: {counts['done']}/{len(self.cells)} cells done, {counts['failed']} failed; "
+                           f"results in {self.store.root}")
