@@ -140,8 +140,10 @@ def representation(nets: HierarchicalNets, value_params: dict, obs: jax.Array, g
 
 
 def actor_losses(params: dict, nets: HierarchicalNets, batch: dict, cfg: HierarchicalConfig,
-                 high_goals: jax.Array, high_targets: jax.Array) -> tuple[jax.Array, dict]:
-    """AWR for pi^l (Eq. 4) and pi^h (Eq. 3, conditioned on `high_goals`); the value is frozen here."""
+                 high_goals: jax.Array, high_targets: jax.Array,
+                 high_adv: jax.Array | None = None) -> tuple[jax.Array, dict]:
+    """AWR for pi^l (Eq. 4) and pi^h (Eq. 3, conditioned on `high_goals`); the value is frozen here.
+    `high_adv`, if given, replaces A^h = V(s_{t+H}, g) - V(s_t, g) (RD-HRL-TI uses a TE advantage)."""
     obs = batch["observations"]
     low_goals = batch["low_actor_goals"]
     vp = jax.lax.stop_gradient(params["value"])
@@ -149,9 +151,10 @@ def actor_losses(params: dict, nets: HierarchicalNets, batch: dict, cfg: Hierarc
     if cfg.train_value:
         v = goal_values(nets, vp, *pairs((obs, low_goals), (batch["next_observations"], low_goals),
                                          (obs, high_goals), (high_targets, high_goals)))
-        low_adv, high_adv = v[b:2 * b] - v[:b], v[3 * b:] - v[2 * b:3 * b]
+        low_adv, value_high_adv = v[b:2 * b] - v[:b], v[3 * b:] - v[2 * b:3 * b]
     else:
-        low_adv = high_adv = jnp.zeros(b)
+        low_adv = value_high_adv = jnp.zeros(b)
+    high_adv = value_high_adv if high_adv is None else high_adv
     low_w, high_w = awr_weights(low_adv, cfg.low_alpha), awr_weights(high_adv, cfg.high_alpha)
     reps = jax.lax.stop_gradient(representation(nets, vp, *pairs((obs, low_goals), (obs, high_targets))))
     low_rep, target_rep = reps[:b], reps[b:]

@@ -14,7 +14,7 @@ from harness.evaluate import Evaluator
 from harness.plugin import Algorithm, Prepared, Spec
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore, Row
-from harness.train import Trainer, init_state, load_checkpoint, make_policy, save_checkpoint
+from harness.train import Trainer, enable_compilation_cache, init_state, load_checkpoint, make_policy, save_checkpoint
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,7 @@ def run_cell(cell: Cell, store: ResultsStore, dataset: GoalDataset, prepared: Pr
              progress: Progress | None = None) -> dict[str, Any]:
     """Train and evaluate one cell, resuming from its checkpoint; rows already written are kept."""
     started = time.time()
+    enable_compilation_cache()
     algo = get_algorithm(cell.algo)
     suite = get_suite(cell.suite)
     config = resolve_config(cell)

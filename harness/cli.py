@@ -41,6 +41,17 @@ def _suite_and_dataset(task: str, profile: str):  # noqa: ANN202 - internal help
     return suite, suite.dataset(task, profile)
 
 
+def cmd_fetch(args: argparse.Namespace) -> int:
+    from harness.registry import suite_of_task
+
+    suite = suite_of_task(args.task)
+    fetch = getattr(suite, "fetch", None)
+    if fetch is None:
+        raise HarnessError(f"suite {suite.name} makes its data itself; run `harness data generate {args.task}`")
+    print(f"fetched {args.task} to {fetch(args.task)}")
+    return 0
+
+
 def cmd_data(args: argparse.Namespace) -> int:
     from harness.data import views
 
@@ -115,6 +126,9 @@ def build_parser() -> argparse.ArgumentParser:
             d.add_argument("--min-future-clusters", type=int, default=3)
             d.add_argument("--seed", type=int, default=0)
         d.set_defaults(func=cmd_data)
+    fetch = dsub.add_parser("fetch", help="download a task's dataset where there is network")
+    fetch.add_argument("task")
+    fetch.set_defaults(func=cmd_fetch)
 
     run = sub.add_parser("run", help="train and evaluate a task x algorithm x seed grid")
     run.add_argument("--suite", required=True)

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import os
 from functools import cache
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from typing import Any
 
 from harness.errors import HarnessError
@@ -12,10 +13,21 @@ ALGORITHM_GROUP = "harness.algorithms"
 SUITE_GROUP = "harness.suites"
 
 
+def _extra_entry_points(group: str) -> list[EntryPoint]:
+    """Unpackaged plugins for development and tests: HARNESS_PLUGINS="group:name=module:attr;..."."""
+    out = []
+    for item in filter(None, os.environ.get("HARNESS_PLUGINS", "").split(";")):
+        head, _, value = item.partition("=")
+        grp, _, name = head.rpartition(":")
+        if grp == group:
+            out.append(EntryPoint(name=name, value=value, group=group))
+    return out
+
+
 @cache
 def _plugins(group: str) -> dict[str, Any]:
     found: dict[str, Any] = {}
-    for ep in entry_points(group=group):
+    for ep in [*entry_points(group=group), *_extra_entry_points(group)]:
         try:
             found[ep.name] = ep.load()
         except Exception as exc:  # a broken third-party plugin must not take the harness down

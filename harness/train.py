@@ -23,6 +23,17 @@ from harness.paths import atomic_path
 from harness.plugin import Algorithm, Spec
 
 
+_COMPILED: dict[tuple, Callable[..., Any]] = {}
+
+
+def enable_compilation_cache() -> None:
+    """Keep compiled XLA programs under $HARNESS_HOME/jax-cache, so repeated cells skip compilation."""
+    from harness.paths import harness_home
+
+    jax.config.update("jax_compilation_cache_dir", str(harness_home() / "jax-cache"))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+
+
 class Diverged(HarnessError):
     """A training metric or parameter became NaN/Inf."""
 
@@ -43,10 +54,13 @@ class Trainer:
 
     def __post_init__(self) -> None:
         if self.algo.jax:
-            fn = self._chunk_fn
-            if self.vmap_seeds:
-                fn = jax.vmap(fn, in_axes=(0, 0, None))
-            self._compiled = jax.jit(fn, donate_argnums=(0,))
+            key = (self.algo.name, self.config, self.chunk, self.vmap_seeds)
+            if key not in _COMPILED:  # cells of the same config in one process share the program
+                fn = self._chunk_fn
+                if self.vmap_seeds:
+                    fn = jax.vmap(fn, in_axes=(0, 0, None))
+                _COMPILED[key] = jax.jit(fn, donate_argnums=(0,))
+            self._compiled = _COMPILED[key]
 
     def _chunk_fn(self, state: Any, key: jax.Array, tables: Tables) -> tuple[Any, jax.Array, dict]:
         def one_update(carry: tuple[Any, jax.Array], _: None) -> tuple[tuple[Any, jax.Array], dict]:
@@ -133,9 +147,14 @@ def load_checkpoint(path: Path) -> tuple[Any, jax.Array, int] | None:
     return payload["state"], jnp.asarray(payload["key"]), int(payload["step"])
 
 
+_JITTED_ACT: dict[str, Callable[..., Any]] = {}
+
+
 def make_policy(algo: Algorithm, state: Any) -> Callable[[np.ndarray, np.ndarray, jax.Array], np.ndarray]:
-    """A batched (obs, goals, key) -> actions function at evaluation temperature 0."""
+    """A batched (obs, goals, key) -> actions function at evaluation temperature 0 (compiled once)."""
     if algo.jax:
-        act = jax.jit(lambda s, o, g, k: algo.act(s, o, g, k, 0.0))
+        if algo.name not in _JITTED_ACT:
+            _JITTED_ACT[algo.name] = jax.jit(lambda s, o, g, k: algo.act(s, o, g, k, 0.0))
+        act = _JITTED_ACT[algo.name]
         return lambda obs, goals, key: np.asarray(act(state, obs, goals, key))
     return lambda obs, goals, key: np.asarray(algo.act(state, obs, goals, key, 0.0))

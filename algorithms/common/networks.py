@@ -145,7 +145,7 @@ def new_state(params: dict, target_keys: Sequence[str], lr: float, config: objec
               action_dim: int) -> AgentState:
     return AgentState(
         params=params,
-        target_params={k: params[k] for k in target_keys},
+        target_params={k: jax.tree.map(jnp.copy, params[k]) for k in target_keys},  # own buffers
         opt_state=optax.adam(lr).init(params),
         step=jnp.zeros((), jnp.int32),
         config=config,

@@ -1,0 +1,341 @@
+"""harness.report: the paper's bolding rule, golden Markdown/LaTeX, incomplete cells, statistics, plots."""
+
+from __future__ import annotations
+
+import io
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import scipy.stats
+
+from harness import report
+from harness.errors import HarnessError
+from harness.results import Cell, ResultsStore, Row, load_failures, load_results
+
+GOLDEN = Path(__file__).parent / "golden"
+MEDIUM, ULTRA = "pointmaze-medium-navigate", "pointmaze-ultra-stitch"
+# Final scores per (task, algo), seeds 0, 1, 2; None = the seed failed (after one partial evaluation).
+# medium: HIQL's mean 87.3 is exactly 0.97 x RD-HRL's 90.0 (bold); ultra: HIQL seed 2 failed.
+SCORES: dict[tuple[str, str], list[float | None]] = {
+    (MEDIUM, "gcbc"): [40.0, 50.0, 60.0],
+    (MEDIUM, "hiql"): [77.3, 87.3, 97.3],
+    (MEDIUM, "rdhrl"): [85.0, 90.0, 95.0],
+    (ULTRA, "gcbc"): [0.0, 10.0, 20.0],
+    (ULTRA, "hiql"): [30.0, 40.0, None],
+    (ULTRA, "rdhrl"): [60.0, 70.0, 80.0],
+}
+
+
+def build_store(root: Path, scores: dict[tuple[str, str], list[float | None]] = SCORES) -> Path:
+    """A run dir: per cell an evaluation at step 500 (half the final score) and the final one at 1000."""
+    store = ResultsStore(root)
+    store.write_manifest({"command": "harness run (test)"})
+    for (task, algo), values in scores.items():
+        for seed, value in enumerate(values):
+            cell = Cell("pointmaze", task, algo, seed, "smoke")
+            if value is None:
+                store.write_row(Row(cell, 500, 99.0, False))  # a partial evaluation that must never count
+                store.mark_failed(cell, "loss became NaN", {"step": 600, "attempt": 1})
+                continue
+            store.write_row(Row(cell, 500, value / 2, False))
+            store.write_row(Row(cell, 1000, value, True))
+            store.mark_done(cell, {})
+    return root
+
+
+@pytest.fixture
+def run_dir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    monkeypatch.chdir(tmp_path)  # relative run dir, so the caption (and the golden files) name "runs/main"
+    return build_store(Path("runs/main"))
+
+
+def scores_of(run: Path, mode: str = "final") -> pd.DataFrame:
+    return report.final_scores(load_results([run]), mode)
+
+
+# ------------------------------------------------------------------------------------------------- bold
+
+
+def test_bold_mask_follows_the_papers_rule() -> None:
+    means = pd.DataFrame(
+        {
+            "a": [100.0, 50.0, -10.0, 0.0, np.nan, np.nan, 5.0],
+            "b": [97.0, 50.0, -10.3, 0.0, 80.0, np.nan, -1.0],
+            "c": [96.99, 10.0, -10.31, 0.0, 77.6, np.nan, 4.85],
+        },
+        index=["boundary", "ties", "negative", "zeros", "nan cell", "all nan", "mixed sign"],
+    )
+    expected = pd.DataFrame(
+        {
+            "a": [True, True, True, True, False, False, True],
+            "b": [True, True, True, True, True, False, False],
+            "c": [False, False, False, True, True, False, True],
+        },
+        index=means.index,
+    )
+    pd.testing.assert_frame_equal(report.bold_mask(means), expected)
+
+
+# ----------------------------------------------------------------------------------------------- golden
+
+
+def test_markdown_and_latex_match_golden(run_dir: Path) -> None:
+    markdown = report.render_report([run_dir], "markdown", stats=False)
+    latex = report.render_report([run_dir], "latex", stats=False)
+    assert markdown == (GOLDEN / "report_main.md").read_text()
+    assert latex == (GOLDEN / "report_main.tex").read_text()
+
+
+def test_failed_seed_is_excluded_and_marked(run_dir: Path) -> None:
+    table = report.summary_table(scores_of(run_dir), failures=load_failures([run_dir]))
+    assert table.loc[ULTRA, ("n", "hiql")] == 2 and table.loc[ULTRA, ("n_failed", "hiql")] == 1
+    assert table.loc[ULTRA, ("mean", "hiql")] == 35.0  # the failed seed's 99.0 is not averaged in
+    assert table.loc[MEDIUM, ("std", "rdhrl")] == pytest.approx(5.0)  # sample std, ddof=1
+    assert "35.0 ± 7.1 †1" in report.to_markdown(table, "caption")
+
+
+def test_missing_and_unfinished_seeds_are_marked(tmp_path: Path) -> None:
+    run = build_store(
+        tmp_path / "run", {(MEDIUM, "gcbc"): [40.0, 50.0], (MEDIUM, "hiql"): [80.0, 90.0, 70.0]}
+    )
+    store = ResultsStore(run)
+    store.write_row(Row(Cell("pointmaze", MEDIUM, "rdhrl", 0, "smoke"), 500, 60.0, False))  # still running
+    table = report.summary_table(scores_of(run))
+    assert table.loc[MEDIUM, ("n", "gcbc")] == 2 and table.loc[MEDIUM, ("n_expected", "gcbc")] == 3
+    markdown = report.to_markdown(table, "caption")
+    assert "45.0 ± 7.1 †1" in markdown and "†1: n=2/3 seeds, 1 not run" in markdown
+    assert "60.0 †2" in markdown and "†2: n=1/3 seeds, 2 not run, 1 unfinished" in markdown
+    assert "†3" not in markdown and "**80.0 ± 10.0** |" in markdown  # complete: unmarked
+    five = report.summary_table(scores_of(run), expected_seeds=5)
+    assert "n=3/5 seeds, 2 not run" in report.to_markdown(five, "caption")
+
+
+def test_final_and_best_modes(run_dir: Path) -> None:
+    rows = load_results([run_dir])
+    final, best = report.final_scores(rows, "final"), report.final_scores(rows, "best")
+    assert len(final) == len(best) == 18
+    hiql = final[(final["task"] == MEDIUM) & (final["algo"] == "hiql")]
+    assert list(hiql["score"]) == [77.3, 87.3, 97.3] and set(hiql["step"]) == {1000}
+    failed = best[(best["task"] == ULTRA) & (best["algo"] == "hiql") & (best["seed"] == 2)]
+    assert failed["score"].item() == 99.0 and not failed["finished"].item()
+    with pytest.raises(HarnessError, match="unknown mode"):
+        report.final_scores(rows, "last")
+
+
+def test_rows_axis_algo_is_the_transpose(run_dir: Path) -> None:
+    scores, failures = scores_of(run_dir), load_failures([run_dir])
+    by_task = report.summary_table(scores, failures=failures)
+    by_algo = report.summary_table(scores, "algo", "task", failures=failures)
+    assert list(by_algo.index) == ["gcbc", "hiql", "rdhrl"]
+    assert by_algo.loc["hiql", ("mean", ULTRA)] == by_task.loc[ULTRA, ("mean", "hiql")]
+    markdown = report.to_markdown(by_algo, "caption")
+    assert "| HIQL | **87.3 ± 10.0** | 35.0 ± 7.1 †1 |" in markdown  # bold still per task
+
+
+def test_sweep_columns_sort_numerically_and_take_table_8(tmp_path: Path) -> None:
+    store = ResultsStore(tmp_path / "run")
+    store.write_manifest({})
+    for n_clusters, score in ((100, 50.0), (20, 60.0), (60, 70.0)):
+        for seed in range(2):
+            cell = Cell(
+                "antmaze", "antmaze-ultra-play-v0", "rdhrl", seed, "cpu", (("n_clusters", n_clusters),)
+            )
+            store.write_row(Row(cell, 1000, score + seed, True))
+    text = report.render_report([tmp_path / "run"], preset="sweep", reference="paper", stats=False)
+    header = next(line for line in text.splitlines() if line.startswith("| task"))
+    assert header == (
+        "| task | RD-HRL[n_clusters=20] | RD-HRL[n_clusters=60] | RD-HRL[n_clusters=100] | "
+        "RD-HRL[n_clusters=20] (published) | RD-HRL[n_clusters=60] (published) | "
+        "RD-HRL[n_clusters=100] (published) |"
+    )
+    assert "| 52.8 ± 2.2 | 72.9 ± 5.1 | 55.7 ± 2.8 |" in text and "(Table 8)" in text
+
+
+# -------------------------------------------------------------------------------------------- reference
+
+
+def test_reference_json_transcribes_the_paper() -> None:
+    ref = report.load_reference()
+    assert ref["source"] == "RD-HRL paper, Table 1 / Table 2 / Table 6 / Table 7 / Table 8 / Table 10"
+    tables = ref["tables"]
+    assert tables["table1"]["scores"]["HIQL"]["antmaze-medium-diverse"] == {"mean": 86.8, "std": 4.6}
+    assert tables["table1"]["scores"]["V-ADT"]["antmaze-ultra-diverse"] is None  # "-" in the paper
+    assert tables["table1"]["scores"]["DiffuserLite"]["CALVIN"] == {"mean": 52.1, "std": 11.0}
+    assert tables["table2"]["scores"]["RD-HRL-TE"]["antmaze-ultra-diverse"] == {"mean": 35.3, "std": 4.4}
+    assert tables["table6"]["scores"]["GC-IQL"]["CALVIN"] == {"mean": 7.8, "std": 17.6}
+    assert tables["table7"]["scores"]["RD-HRL-TI"]["antmaze-ultra-play"] == {"mean": 40.0, "std": 8.9}
+    assert tables["table8"]["scores"]["N = 100"]["antmaze-ultra-diverse"] == {"mean": 59.7, "std": 3.3}
+    assert tables["table10"]["scores"]["RD-HGCBC"]["antmaze-ultra-play"] == {"mean": 49.8, "std": None}
+    assert [len(tables[t]["scores"]) for t in tables] == [10, 6, 4, 3, 6, 2]
+
+
+def test_published_columns_are_labelled_and_never_bolded(tmp_path: Path) -> None:
+    scores = {
+        ("antmaze-ultra-play-v0", "hiql"): [40.0, 42.0],
+        ("antmaze-ultra-play-v0", "rdhrl"): [50.0, 52.0],
+        (MEDIUM, "hiql"): [10.0, 12.0],
+        (MEDIUM, "rdhrl"): [20.0, 22.0],
+    }
+    table = report.summary_table(scores_of(build_store(tmp_path / "run", scores)))
+    with_ref = report.add_reference(table, "main")
+    assert list(with_ref["mean"].columns) == ["hiql", "rdhrl", "hiql (published)", "rdhrl (published)"]
+    assert with_ref.loc["antmaze-ultra-play-v0", ("mean", "rdhrl (published)")] == 72.9
+    assert with_ref.loc["antmaze-ultra-play-v0", ("std", "hiql (published)")] == 14.8
+    assert np.isnan(with_ref.loc[MEDIUM, ("mean", "rdhrl (published)")])  # the paper has no pointmaze
+    markdown = report.to_markdown(with_ref, "caption")
+    assert "| antmaze-ultra-play-v0 | 41.0 ± 1.4 | **51.0 ± 1.4** | 39.2 ± 14.8 | 72.9 ± 5.1 |" in markdown
+    assert "| task | HIQL | RD-HRL | HIQL (published) | RD-HRL (published) |" in markdown
+    assert "| – | – |" in markdown
+    transposed = report.add_reference(
+        report.summary_table(scores_of(tmp_path / "run"), "algo", "task"), "main"
+    )
+    assert list(transposed.index) == ["hiql", "rdhrl", "hiql (published)", "rdhrl (published)"]
+
+
+def test_reference_on_tasks_the_paper_lacks_says_so(run_dir: Path) -> None:
+    text = report.render_report([run_dir], reference="paper", stats=False)
+    assert "(published)" not in text and "reports none of these tasks" in text
+
+
+# ------------------------------------------------------------------------------------------------ latex
+
+
+def _latex_tables(text: str) -> list[str]:
+    return re.findall(r"\\begin\{table\}.*?\\end\{table\}", text, flags=re.S)
+
+
+def test_latex_structure(run_dir: Path, tmp_path: Path) -> None:
+    text = report.render_report([run_dir], "latex", reference="paper", reps=200)
+    assert len(re.findall(r"\\begin\{(\w+)\}", text)) == len(re.findall(r"\\end\{(\w+)\}", text))
+    assert re.findall(r"\\begin\{(\w+)\}", text) == ["table", "tabular"] * len(_latex_tables(text))
+    assert len(_latex_tables(text)) == 4  # the results, aggregate, probability of improvement, paired
+    for table in _latex_tables(text):
+        assert all(rule in table for rule in ("\\toprule", "\\midrule", "\\bottomrule"))
+        columns = len(re.search(r"\\begin\{tabular\}\{(l[c]*)\}", table)[1])
+        body = table.split("\\toprule")[1].split("\\bottomrule")[0]
+        rows = [line for line in body.splitlines() if line.endswith("\\\\")]
+        assert rows and all(len(re.findall(r"(?<!\\)&", row)) == columns - 1 for row in rows)
+    assert "n\\_clusters" not in text and "ttest\\_rel" in text and "_" not in text.replace("\\_", "")
+    if shutil.which("pdflatex") is None:
+        pytest.skip("pdflatex not on PATH: compiled check skipped")
+    doc = tmp_path / "doc.tex"
+    doc.write_text(
+        "\\documentclass{article}\n\\usepackage{booktabs}\n\\begin{document}\n" + text + "\\end{document}\n"
+    )
+    result = subprocess.run(
+        ["pdflatex", "-interaction=nonstopmode", "-halt-on-error", doc.name],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stdout[-2000:]
+
+
+# ------------------------------------------------------------------------------------------- statistics
+
+
+def test_aggregate_intervals_match_direct_computation(run_dir: Path) -> None:
+    scores = report.drop_failed(scores_of(run_dir), load_failures([run_dir]))
+    intervals = report.aggregate_intervals(scores, ["gcbc", "hiql", "rdhrl"], reps=500, seed=3)
+    again = report.aggregate_intervals(scores, ["gcbc", "hiql", "rdhrl"], reps=500, seed=3)
+    pd.testing.assert_frame_equal(intervals, again)  # seeded: reproducible
+    est = intervals.set_index(["algo", "metric"])
+    rdhrl = np.array([SCORES[(MEDIUM, "rdhrl")], SCORES[(ULTRA, "rdhrl")]]).T  # (runs, tasks)
+    assert est.loc[("rdhrl", "IQM"), "estimate"] == pytest.approx(scipy.stats.trim_mean(rdhrl.ravel(), 0.25))
+    assert est.loc[("rdhrl", "Mean"), "estimate"] == pytest.approx(np.mean(rdhrl))
+    # HIQL has 3 seeds on medium, 2 on ultra (one failed): both tasks use seeds 0 and 1
+    hiql = np.array([[77.3, 30.0], [87.3, 40.0]])
+    assert est.loc[("hiql", "Mean"), "estimate"] == pytest.approx(hiql.mean())
+    assert est.loc[("hiql", "IQM"), "runs"] == 2 and est.loc[("gcbc", "IQM"), "runs"] == 3
+    assert (est["ci_low"] <= est["estimate"] + 1e-9).all() and (
+        est["estimate"] <= est["ci_high"] + 1e-9
+    ).all()
+
+
+def test_probability_of_improvement_matches_pairwise_count() -> None:
+    x = {"t1": [3.0, 5.0, 7.0], "t2": [1.0, 2.0, 2.0]}
+    y = {"t1": [4.0, 5.0, 1.0], "t2": [2.0, 0.0, 3.0]}
+    rows = [
+        {"task": t, "algo": algo, "overrides": "", "seed": s, "score": v, "finished": True}
+        for algo, data in (("rdhrl", x), ("hiql", y))
+        for t, values in data.items()
+        for s, v in enumerate(values)
+    ]
+    poi = report.probability_of_improvement(pd.DataFrame(rows), "rdhrl", ["hiql"], reps=300)
+
+    def direct(a: list[float], b: list[float]) -> float:
+        return np.mean([(ai > bi) + 0.5 * (ai == bi) for ai in a for bi in b])
+
+    assert poi["estimate"].item() == pytest.approx(np.mean([direct(x[t], y[t]) for t in ("t1", "t2")]))
+    assert 0.0 <= poi["ci_low"].item() <= poi["estimate"].item() <= poi["ci_high"].item() <= 1.0
+
+
+def test_paired_comparison_is_a_paired_t_test(run_dir: Path) -> None:
+    scores = report.drop_failed(scores_of(run_dir), load_failures([run_dir]))
+    paired = report.paired_comparison(scores, "rdhrl", "hiql").set_index("task")
+    test = scipy.stats.ttest_rel(SCORES[(MEDIUM, "rdhrl")], SCORES[(MEDIUM, "hiql")])
+    assert paired.loc[MEDIUM, "mean_diff"] == pytest.approx(2.7)
+    assert (paired.loc[MEDIUM, "ci_low"], paired.loc[MEDIUM, "ci_high"]) == pytest.approx(
+        tuple(test.confidence_interval(0.95))
+    )
+    assert paired.loc[MEDIUM, "p_value"] == pytest.approx(test.pvalue)
+    # ultra: seeds 0 and 1 pair (HIQL's seed 2 failed); identical differences give a point CI, no p-value
+    assert (
+        paired.loc[ULTRA, "pairs"] == 2
+        and paired.loc[ULTRA, "ci_low"] == paired.loc[ULTRA, "ci_high"] == 30.0
+    )
+    assert np.isnan(paired.loc[ULTRA, "p_value"])
+
+
+# -------------------------------------------------------------------------------------- report and plots
+
+
+def test_render_report_errors(run_dir: Path, tmp_path: Path) -> None:
+    empty = tmp_path / "empty"
+    ResultsStore(empty).write_manifest({})
+    with pytest.raises(HarnessError, match="no results in"):
+        report.render_report([empty])
+    with pytest.raises(HarnessError, match="unknown preset 'nope'"):
+        report.render_report([run_dir], preset="nope")
+    with pytest.raises(HarnessError, match="unknown format 'html'"):
+        report.render_report([run_dir], fmt="html")
+    with pytest.raises(HarnessError, match="but the results hold gcbc, hiql, rdhrl"):
+        report.render_report([run_dir], preset="hgcbc")
+    with pytest.raises(HarnessError, match="preset sweep needs exactly one algorithm"):
+        report.render_report([run_dir], preset="sweep")
+
+
+def test_csv_has_one_line_per_cell(run_dir: Path) -> None:
+    cells = pd.read_csv(io.StringIO(report.render_report([run_dir], "csv")))
+    assert list(cells.columns) == ["task", "algo", *report.STATS, "bold"] and len(cells) == 6
+    assert cells.loc[(cells["task"] == MEDIUM) & cells["bold"], "algo"].tolist() == ["hiql", "rdhrl"]
+
+
+def test_plots_are_written(run_dir: Path, tmp_path: Path) -> None:
+    text = report.render_report([run_dir], reps=100, plots_dir=tmp_path / "plots")
+    names = {"learning_curves", "per_task", "aggregate"}
+    assert {p.name for p in (tmp_path / "plots").iterdir()} == {
+        f"{n}.{e}" for n in names for e in ("png", "pdf")
+    }
+    assert "Plots: " in text
+    sweep = report.plot_sweep(
+        pd.DataFrame(
+            {
+                "task": ["t", "t"],
+                "algo": ["rdhrl"] * 2,
+                "seed": [0, 0],
+                "overrides": ["n_clusters=10", "n_clusters=60"],
+                "score": [1.0, 2.0],
+            }
+        ),
+        "rdhrl",
+        "n_clusters",
+        tmp_path / "plots",
+    )
+    assert [p.name for p in sweep] == ["sweep_rdhrl_n_clusters.png", "sweep_rdhrl_n_clusters.pdf"]
