@@ -84,7 +84,7 @@ def loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, dict]
     actor_loss = -(awr_weights(adv, cfg.alpha) * gaussian_log_prob(mean, actions)).mean()
     total = value_loss + critic_loss + actor_loss
     return total, {"value_loss": value_loss, "critic_loss": critic_loss, "actor_loss": actor_loss,
-                   "v_mean": v.mean(), "adv_mean": adv.mean()}
+                   "v_mean": v.mean(), "adv_mean": adv.mean(), "bc_mse": jnp.square(mean - actions).mean()}
 
 
 def update(state: AgentState, batch: dict) -> tuple[AgentState, dict]:

@@ -336,15 +336,22 @@ def update(state: AgentState, batch: dict) -> tuple[AgentState, dict]:
 # ---------------------------------------------------------------- acting (Eq. 7, Algorithm 2)
 
 
+def steps_from_value(v: jax.Array, discount: float) -> jax.Array:
+    """k with V = -(1 - gamma^k) / (1 - gamma) (HIQL's -1 per step until the goal)."""
+    return jnp.log(jnp.clip(1.0 + (1.0 - discount) * v, 1e-6, 1.0)) / jnp.log(discount)
+
+
+def steps_from_te(te: jax.Array, discount: float) -> jax.Array:
+    """k with TE = gamma^k (Eq. 8-9: reward 1 on reaching g, discount gamma^d per macro-step)."""
+    return jnp.log(jnp.clip(te, 1e-6, 1.0)) / jnp.log(discount)
+
+
 def steps_to_goal(state: AgentState, obs: jax.Array, goal: jax.Array) -> jax.Array:
-    """Steps to `goal` implied by V (HIQL's -1 rewards: V = -(1 - gamma^k) / (1 - gamma)), or by
-    TE = gamma^k where there is no V (RD-HGCBC)."""
+    """Steps to `goal` implied by V, or by TE where there is no V (RD-HGCBC)."""
     cfg, nets = state.config, state_networks(state)
-    log_gamma = jnp.log(cfg.discount)
     if cfg.train_value:
-        v = hiql.goal_values(nets.hier, state.params["value"], obs, goal)
-        return jnp.log(jnp.clip(1.0 + (1.0 - cfg.discount) * v, 1e-6, 1.0)) / log_gamma
-    return jnp.log(jnp.clip(te_values(nets, state.params["te"], obs, goal), 1e-6, 1.0)) / log_gamma
+        return steps_from_value(hiql.goal_values(nets.hier, state.params["value"], obs, goal), cfg.discount)
+    return steps_from_te(te_values(nets, state.params["te"], obs, goal), cfg.discount)
 
 
 def decision_target(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,

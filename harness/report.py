@@ -20,7 +20,6 @@ Conventions, stated once:
 
 from __future__ import annotations
 
-import inspect
 import json
 import re
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -32,36 +31,13 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import pandas.util._decorators as _pandas_decorators
 import scipy.stats
 from matplotlib.figure import Figure
+from rliable import library as rly
+from rliable import metrics
 
 from harness.errors import HarnessError
 from harness.results import load_failures, load_results
-
-
-def _import_rliable() -> tuple[Any, Any]:
-    """Import rliable's library and metrics modules.
-
-    rliable 1.2 pins arch < 8, and arch 7 decorates a method at import time with pandas' private
-    `deprecate_kwarg(old, new)`, whose signature pandas 3 changed to `(klass, old, new)` (arch 8 fixes that
-    but breaks rliable, which passes `random_state` to arch). While arch is imported, give it the old
-    signature; pandas itself is left as it was.
-    """
-    original = _pandas_decorators.deprecate_kwarg
-    if next(iter(inspect.signature(original).parameters)) == "klass":
-        _pandas_decorators.deprecate_kwarg = lambda old, new, *a, **kw: original(
-            FutureWarning, old, new, *a, **kw
-        )
-    try:
-        from rliable import library
-        from rliable import metrics as rliable_metrics
-    finally:
-        _pandas_decorators.deprecate_kwarg = original
-    return library, rliable_metrics
-
-
-rly, metrics = _import_rliable()
 
 MODES = ("final", "best")
 FORMATS = ("markdown", "latex", "csv")
@@ -606,7 +582,8 @@ def aggregate_intervals(
 ) -> pd.DataFrame:
     """IQM and mean over all runs and tasks, with rliable's stratified-bootstrap 95% percentile CIs.
 
-    `algos` are column keys (an algorithm, or "algo[overrides]"). One line per (algo, metric): estimate, ci_low, ci_high, runs (per task, see `score_matrices`), tasks.
+    `algos` are column keys (an algorithm, or "algo[overrides]"). One line per (algo, metric): estimate,
+    ci_low, ci_high, runs (per task, see `score_matrices`), tasks.
     """
     matrices, tasks = score_matrices(scores, algos)
     names = ("IQM", "Mean")
@@ -701,6 +678,9 @@ def paired_comparison(scores: pd.DataFrame, a: str = "rdhrl", b: str = "hiql") -
 
 
 def _interval(estimate: float, low: float, high: float, decimals: int) -> str:
+    """Estimate and CI as "85.3 [80.1, 90.2]"; just the estimate without an interval (one pair)."""
+    if np.isnan(low):
+        return f"{estimate:.{decimals}f}"
     return f"{estimate:.{decimals}f} [{low:.{decimals}f}, {high:.{decimals}f}]"
 
 
@@ -803,7 +783,8 @@ def plot_learning_curves(
     rows: pd.DataFrame, out_dir: Path | str, names: Mapping[str, str] = DISPLAY_NAMES
 ) -> list[Path]:
     """Score vs training step, one panel per task, one line per column: mean over seeds and a t-based 95%
-    CI band (none where a step has one seed). Writes learning_curves.png and .pdf."""
+    CI band (none where a step has one seed), from every row (a failed seed's evaluations until it failed
+    included). Writes learning_curves.png and .pdf."""
     keyed = _with_keys(rows)
     tasks = sorted(keyed["task"].unique())
     colors = {k: f"C{i % 10}" for i, k in enumerate(_ordered_keys(keyed, None))}
@@ -852,7 +833,7 @@ def plot_per_task_bars(
     means, stds = table["mean"].astype(float), table["std"].astype(float).fillna(0.0)
     width = 0.8 / len(means.columns)
     x = np.arange(len(means.index))
-    fig = Figure(figsize=(max(6.0, 1.2 * len(x) * len(means.columns) * 0.5), 4.0))
+    fig = Figure(figsize=(max(6.0, 0.6 * len(x) * len(means.columns)), 4.0))
     ax = fig.subplots()
     for i, key in enumerate(means.columns):
         ax.bar(
@@ -870,14 +851,16 @@ def plot_per_task_bars(
     return _save(fig, out_dir, "per_task")
 
 
-def plot_sweep(scores: pd.DataFrame, algo: str, key: str, out_dir: Path | str) -> list[Path]:
-    """Score vs the value of override `key` (e.g. n_clusters) of `algo`'s runs: one line per task, mean ±
-    std over seeds. Writes sweep_<algo>_<key>.png and .pdf."""
+def plot_sweep(
+    scores: pd.DataFrame, algo: str, key: str, out_dir: Path | str, names: Mapping[str, str] = DISPLAY_NAMES
+) -> list[Path]:
+    """Score vs the value of override `key` (e.g. n_clusters, waysteps) of `algo`'s runs: one line per
+    task, mean ± std over seeds. Writes sweep_<algo>_<key>.png and .pdf."""
     mine = scores[scores["algo"] == algo]
     values = [_number(parse_overrides(o).get(key, "")) for o in mine["overrides"]]
     mine = mine.assign(value=values).dropna(subset=["value"])
     if mine.empty:
-        raise HarnessError(f"no {algo} result has a numeric override {key!r}; sweep with `--set {key}=...`")
+        raise HarnessError(f"no {algo} result has a numeric value for override {key!r}")
     fig = Figure(figsize=(5.0, 3.5))
     ax = fig.subplots()
     for task, sub in mine.groupby("task"):
@@ -885,7 +868,7 @@ def plot_sweep(scores: pd.DataFrame, algo: str, key: str, out_dir: Path | str) -
         ax.errorbar(
             stats.index, stats["mean"], yerr=stats["std"].fillna(0.0), marker="o", capsize=3, label=task
         )
-    ax.set(xlabel=key, ylabel="score", title=DISPLAY_NAMES.get(algo, algo))
+    ax.set(xlabel=key, ylabel="score", title=names.get(algo, algo))
     ax.legend(fontsize="small")
     return _save(fig, out_dir, f"sweep_{algo}_{key}")
 
@@ -925,10 +908,14 @@ def render_report(
     plots_dir: Path | str | None = None,
     stats: bool = True,
     names: Mapping[str, str] = DISPLAY_NAMES,
+    columns: Sequence[str] | None = None,
     reps: int = 2000,
 ) -> str:
     """The report of run dirs: the preset's table (+ published columns with reference="paper"), and for
     markdown/latex the rliable statistics (stats=True); plots to `plots_dir` (PNG and PDF) when given.
+
+    preset: main, ablation, hgcbc, or sweep / sweep:ALGO (the columns are one algorithm's overrides);
+    `columns` replaces the preset's algorithms and their order; `names` maps algorithms to shown names.
     csv returns the table only. Raises HarnessError for no results, an unknown preset, format or mode."""
     _check(fmt, FORMATS, "format")
     _check(mode, MODES, "mode")
@@ -941,6 +928,7 @@ def render_report(
         raise HarnessError(f"no results in {', '.join(map(str, dirs))}: no evaluation row written yet")
     failures, scores = load_failures(dirs), final_scores(rows, mode)
     preset_name, algos = _preset_algos(preset, scores)
+    algos = list(columns) if columns is not None else algos
     selected = scores[scores["algo"].isin(algos)]
     if selected.empty:
         raise HarnessError(
@@ -965,8 +953,9 @@ def render_report(
         written += plot_per_task_bars(table, plots_dir, names)
         written += plot_aggregate(intervals, plots_dir, names) if intervals is not None else []
         if preset_name == "sweep":
-            swept = sorted({k for o in clean["overrides"] for k in parse_overrides(o)})
-            written += [p for k in swept for p in plot_sweep(clean, algos[0], k, plots_dir)]
+            overrides = [parse_overrides(o) for o in clean["overrides"]]
+            swept = sorted({k for items in overrides for k, v in items.items() if _number(v) is not None})
+            written += [p for k in swept for p in plot_sweep(clean, algos[0], k, plots_dir, names)]
     if fmt == "csv":
         return to_csv(table)
     style, grid, render = (

@@ -339,3 +339,10 @@ def test_plots_are_written(run_dir: Path, tmp_path: Path) -> None:
         tmp_path / "plots",
     )
     assert [p.name for p in sweep] == ["sweep_rdhrl_n_clusters.png", "sweep_rdhrl_n_clusters.pdf"]
+
+
+def test_columns_and_names_are_configurable(run_dir: Path) -> None:
+    names = {**report.DISPLAY_NAMES, "rdhrl": "Ours"}
+    text = report.render_report([run_dir], columns=["rdhrl", "gcbc"], names=names, stats=False)
+    assert "| task | Ours | GCBC |" in text and "HIQL" not in text
+    assert "| task | gcbc | hiql | rdhrl |" in report.render_report([run_dir], names={}, stats=False)

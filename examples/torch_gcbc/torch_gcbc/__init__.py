@@ -42,7 +42,7 @@ def update(state: dict[str, Any], batch: dict[str, np.ndarray]) -> tuple[dict[st
     state["opt"].zero_grad()
     loss.backward()
     state["opt"].step()
-    return state, {"bc_loss": float(loss)}
+    return state, {"bc_loss": float(loss.detach())}
 
 
 def act(state: dict[str, Any], obs: np.ndarray, goal: np.ndarray, key: Any, temperature: float) -> np.ndarray:

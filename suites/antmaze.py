@@ -1,0 +1,424 @@
+"""D4RL AntMaze suite: antmaze-{medium,large}-{diverse,play} (Minari) and antmaze-ultra-{diverse,play} (D4RL HDF5).
+
+Observations (and goals) are 29-dim, as in the RD-HRL paper and HIQL: the ant's xy followed by the
+27-dim proprioceptive observation (z, orientation quaternion, 8 joint angles, 14 velocities). The goal
+fed to the agent is a copy of an observation with the goal xy written into dims 0:2 (HIQL writes it
+into the dataset's first observation; ours is the episode's reset observation, whose 27
+proprioceptive dims are the same standing pose). Success: within 0.5 of the goal xy (D4RL's radius;
+gymnasium-robotics itself uses 0.45). Score = success rate x 100. One fixed evaluation task per maze.
+
+medium/large: Minari's regenerated D4RL datasets `D4RL/antmaze/{medium,large}-{diverse,play}-v1`,
+collected in gymnasium-robotics (so their xy are in its frame), evaluated on the env their metadata
+names (`AntMaze_Medium_Diverse_GR-v4`, `AntMaze_Medium-v4`, `AntMaze_Large_Diverse_GR-v4`,
+`AntMaze_Large-v4`) with Minari's evaluation maze map: D4RL's fixed start cell (1, 1) and goal cell
+(6, 6) (medium) / (7, 9) (large), continuing_task=True, reset_target=False, 1000 steps.
+
+ultra: the TAP/HIQL D4RL-format HDF5 files (names in suites/data/antmaze-ultra-layout.json) placed
+under $HARNESS_HOME/data/antmaze-ultra/; episode ends are recomputed from xy jumps (the files'
+terminals/timeouts are unreliable for GCRL). Evaluation: a gymnasium-robotics AntMaze built from the
+ultra map, 2000 steps, with D4RL's ant parameters and D4RL's start/goal sampling (below).
+
+Coordinate frames (ultra). D4RL places the centre of maze cell (i, j) (row i, column j) at
+(s*j - tx, s*i - ty), s = 4, where (tx, ty) = (s*j_R, s*i_R) is the reset cell R = (1, 1): the origin
+is the centre of the start cell and y grows with the row index (D4RL's own `_xy_to_rowcol` rounds as
+if the origin were a cell corner, which is off by half a cell; the walls and the ant follow the
+formula above). gymnasium-robotics centres the map and flips rows: cell (i, j) is at
+((j + 0.5)*s - W*s/2, L*s/2 - (i + 0.5)*s) for a map of L rows and W columns. Feeding it the D4RL map
+as is would mirror the world in y (and the ant's orientation/joint observations with it), so the
+ultra env is built from the D4RL map with its rows reversed; then the two frames differ by a pure
+translation, env_xy = d4rl_xy + (s/2 - W*s/2 + tx, s/2 - L*s/2 + ty) = d4rl_xy + (-26, -18) for ultra,
+and every other observation dim (orientation, joints, world-frame velocities) is unchanged.
+
+Dynamics (ultra). The ultra data were collected with D4RL's ant (MuJoCo timestep 0.02 with frame skip
+5, i.e. 0.1 s per action; torques 30*a; contact solimp (0.8, 0.8, 0.01)), not gymnasium's (timestep
+0.01, torques 150*a). The ultra env sets those three model parameters at runtime so that the dataset's
+actions mean what they meant when they were recorded, and resets like D4RL: the ant at the start
+cell's centre with uniform(-0.1, 0.1) noise on qpos and 0.1*N(0, 1) on qvel; the goal at the goal
+cell's centre plus uniform[0, 1) plus uniform[0, 0.5) per axis (D4RL's `goal_sampler` with
+`_rowcol_to_xy(add_random_noise=True)`), drawn per episode from the episode seed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import socket
+import threading
+import urllib.parse
+import urllib.request
+from dataclasses import dataclass
+from importlib.resources import files
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harness.data.dataset import GoalDataset
+from harness.errors import DatasetError, HarnessError
+from harness.paths import atomic_path, data_dir
+from harness.suite import EvalTask, Profile, default_score
+
+MAZES = ("medium", "large", "ultra")
+KINDS = ("diverse", "play")
+TASKS = tuple(f"antmaze-{m}-{k}" for m in MAZES for k in KINDS)
+
+SCALING = 4.0
+SUCCESS_RADIUS = 0.5  # D4RL: reward 1 iff ||xy - goal|| <= 0.5
+OBS_DIM = 29
+MINARI_OBSERVATION_KEYS = ("achieved_goal", "observation")  # xy (2) + proprioception (27)
+
+# Minari dataset -> the gymnasium-robotics env its metadata names (the dataset's env_spec id).
+MINARI_IDS = {f"antmaze-{m}-{k}": f"D4RL/antmaze/{m}-{k}-v1" for m in ("medium", "large") for k in KINDS}
+ENV_IDS = {
+    "antmaze-medium-diverse": "AntMaze_Medium_Diverse_GR-v4",
+    "antmaze-medium-play": "AntMaze_Medium-v4",
+    "antmaze-large-diverse": "AntMaze_Large_Diverse_GR-v4",
+    "antmaze-large-play": "AntMaze_Large-v4",
+    "antmaze-ultra-diverse": "AntMaze_UMaze-v4",  # entry point only; the ultra map replaces U_MAZE
+    "antmaze-ultra-play": "AntMaze_UMaze-v4",
+}
+# D4RL's fixed evaluation (start, goal) cells, as in Minari's evaluation maze maps (row, column).
+EVAL_CELLS = {"medium": ((1, 1), (6, 6)), "large": ((1, 1), (7, 9))}
+EPISODE_STEPS = {"medium": 1000, "large": 1000}
+
+# The ultra files mark episode boundaries unreliably; a jump of the xy position between consecutive
+# rows larger than this (m; the ant moves < 0.3 m per 0.1 s step) starts a new episode.
+ULTRA_XY_JUMP = 0.5
+ULTRA_URL = "https://github.com/ZhengyaoJiang/d4rl/releases/download/public/{name}"
+ULTRA_KIND_TO_DATASET = {"diverse": "antmaze-ultra-diverse-v0", "play": "antmaze-ultra-play-v0"}
+
+# D4RL's ant (d4rl/locomotion/assets/ant.xml + NormalizedBoxEnv), applied to the ultra env.
+D4RL_TIMESTEP = 0.02
+D4RL_GEAR = 30.0
+D4RL_SOLIMP = (0.8, 0.8, 0.01)
+D4RL_QPOS_NOISE = 0.1  # uniform(-0.1, 0.1) on every qpos entry at reset
+D4RL_QVEL_NOISE = 0.1  # 0.1 * N(0, 1) on every qvel entry at reset
+
+
+def parse_task(task: str) -> tuple[str, str]:
+    parts = task.split("-")
+    if len(parts) != 3 or parts[0] != "antmaze" or parts[1] not in MAZES or parts[2] not in KINDS:
+        raise HarnessError(f"unknown task {task!r}; valid choices: {', '.join(TASKS)}")
+    return parts[1], parts[2]
+
+
+# ---------------------------------------------------------------- network (shared by the Minari suites)
+
+
+def _probe(host: str, port: int, timeout: float) -> bool:
+    """True if a TCP connection to host:port opens within `timeout` s (DNS included, bounded by a thread)."""
+    result: list[bool] = []
+
+    def connect() -> None:
+        try:
+            with socket.create_connection((host, port), timeout=timeout):
+                result.append(True)
+        except OSError:
+            result.append(False)
+
+    worker = threading.Thread(target=connect, daemon=True)
+    worker.start()
+    worker.join(timeout + 0.5)
+    return bool(result and result[0])
+
+
+def require_network(url: str, instructions: str, timeout: float = 3.0) -> None:
+    """Raise a one-line DatasetError within ~timeout s if `url`'s host (or the HTTPS proxy) is unreachable.
+
+    Download clients retry for tens of seconds when offline (huggingface_hub: 5 retries with backoff);
+    probing first makes an offline `harness data fetch` fail at once with what to do instead.
+    """
+    target = urllib.parse.urlsplit(url)
+    proxy = os.environ.get("HTTPS_PROXY") or os.environ.get("https_proxy")
+    host, port = target.hostname or "", target.port or 443
+    if proxy:
+        parsed = urllib.parse.urlsplit(proxy if "://" in proxy else f"http://{proxy}")
+        host, port = parsed.hostname or host, parsed.port or 80
+    if not _probe(host, port, timeout):
+        raise DatasetError(f"cannot reach {host}:{port} (no network?); {instructions}")
+
+
+def minari_location() -> Path:
+    return Path(os.environ.get("MINARI_DATASETS_PATH", Path.home() / ".minari" / "datasets")).expanduser()
+
+
+def minari_remote_url() -> str:
+    remote = os.environ.get("MINARI_REMOTE", "hf://farama-minari")
+    return "https://storage.googleapis.com" if remote.startswith("gcp://") else "https://huggingface.co"
+
+
+def fetch_minari(dataset_id: str) -> Path:
+    """`minari.download_dataset`, failing within seconds (one DatasetError line) when offline."""
+    where = minari_location() / dataset_id
+    instructions = (f"on a machine with network run `minari download {dataset_id}` and copy the folder "
+                    f"{dataset_id} to {where} (the folder MINARI_DATASETS_PATH points at)")
+    require_network(minari_remote_url(), instructions)
+    import minari
+
+    try:
+        minari.download_dataset(dataset_id)
+    except Exception as exc:  # network/remote errors of minari/huggingface_hub: one line, with the fallback
+        message = " ".join(str(exc).split())[:200]
+        raise DatasetError(f"downloading {dataset_id} failed ({type(exc).__name__}: {message}); "
+                           f"{instructions}") from exc
+    return where
+
+
+def fetch_url(url: str, dest: Path, timeout: float = 30.0) -> Path:
+    """Download `url` to `dest` atomically, failing within seconds when offline."""
+    instructions = f"download {url} by hand and place it at {dest}"
+    require_network(url, instructions)
+    try:
+        with urllib.request.urlopen(url, timeout=timeout) as response, atomic_path(dest) as tmp:
+            with open(tmp, "wb") as f:
+                while chunk := response.read(1 << 20):
+                    f.write(chunk)
+    except OSError as exc:
+        raise DatasetError(f"downloading {url} failed ({type(exc).__name__}: {exc}); {instructions}") from exc
+    return dest
+
+
+# ---------------------------------------------------------------- mazes and frames
+
+
+def ultra_layout() -> dict[str, Any]:
+    return json.loads(files("suites").joinpath("data/antmaze-ultra-layout.json").read_text())
+
+
+def ultra_d4rl_map() -> list[list[Any]]:
+    """The ultra map in D4RL's orientation (row i at y = s*i - ty), with 'R'/'G' start/goal cells."""
+    return [list(row) for row in ultra_layout()["maze_map"]]
+
+
+def _find_cell(maze_map: list[list[Any]], marker: str) -> tuple[int, int]:
+    for i, row in enumerate(maze_map):
+        for j, cell in enumerate(row):
+            if isinstance(cell, str) and cell.lower() == marker.lower():
+                return i, j
+    raise ValueError(f"maze map has no {marker!r} cell")
+
+
+def d4rl_cell_xy(maze_map: list[list[Any]], ij: tuple[int, int], scaling: float = SCALING) -> np.ndarray:
+    """D4RL frame: centre of cell (i, j) = (s*j - tx, s*i - ty), the origin at the reset cell's centre."""
+    ri, rj = _find_cell(maze_map, "r")
+    return np.array([scaling * (ij[1] - rj), scaling * (ij[0] - ri)])
+
+
+def d4rl_to_env_offset(maze_map: list[list[Any]], scaling: float = SCALING) -> np.ndarray:
+    """env_xy - d4rl_xy when the env is built from `env_map_from_d4rl(maze_map)` (a pure translation)."""
+    rows, cols = len(maze_map), len(maze_map[0])
+    ri, rj = _find_cell(maze_map, "r")
+    return np.array([scaling / 2 - cols * scaling / 2 + scaling * rj, scaling / 2 - rows * scaling / 2 + scaling * ri])
+
+
+def d4rl_to_env_xy(xy: np.ndarray, maze_map: list[list[Any]], scaling: float = SCALING) -> np.ndarray:
+    return np.asarray(xy, dtype=np.float64) + d4rl_to_env_offset(maze_map, scaling)
+
+
+def env_to_d4rl_xy(xy: np.ndarray, maze_map: list[list[Any]], scaling: float = SCALING) -> np.ndarray:
+    return np.asarray(xy, dtype=np.float64) - d4rl_to_env_offset(maze_map, scaling)
+
+
+def env_map_from_d4rl(maze_map: list[list[Any]]) -> list[list[Any]]:
+    """The gymnasium-robotics map of a D4RL map: rows reversed (so no mirror image), 'R'/'G' -> 'r'/'g'."""
+    def cell(c: Any) -> Any:
+        return c.lower() if isinstance(c, str) else int(c)
+
+    return [[cell(c) for c in row] for row in reversed(maze_map)]
+
+
+def env_cell_of_d4rl_cell(maze_map: list[list[Any]], ij: tuple[int, int]) -> tuple[int, int]:
+    return len(maze_map) - 1 - ij[0], ij[1]
+
+
+def eval_env_map(maze: str) -> list[list[Any]]:
+    """The map the evaluation env is built from (gymnasium-robotics orientation)."""
+    if maze == "ultra":
+        return env_map_from_d4rl(ultra_d4rl_map())
+    from gymnasium_robotics.envs.maze import maps
+
+    base = {"medium": maps.MEDIUM_MAZE, "large": maps.LARGE_MAZE}[maze]
+    out = [[1 if c == 1 else 0 for c in row] for row in base]
+    (ri, rj), (gi, gj) = EVAL_CELLS[maze]
+    out[ri][rj], out[gi][gj] = "r", "g"
+    return out
+
+
+# ---------------------------------------------------------------- evaluation env
+
+
+def _register_gymnasium_robotics() -> None:
+    import warnings
+
+    import gymnasium as gym
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import gymnasium_robotics
+
+    gym.register_envs(gymnasium_robotics)
+
+
+def apply_d4rl_ant_dynamics(model: Any) -> None:
+    """Make gymnasium's ant behave like D4RL's: 0.02 s timestep, torque 30*a, D4RL's contact solimp."""
+    model.opt.timestep = D4RL_TIMESTEP
+    model.actuator_gear[:, 0] = D4RL_GEAR
+    model.geom_solimp[:, :3] = D4RL_SOLIMP
+
+
+def make_gym_env(task: str) -> Any:
+    """The gymnasium-robotics AntMaze evaluation env of `task` (with its TimeLimit)."""
+    import warnings
+
+    import gymnasium as gym
+
+    maze, _ = parse_task(task)
+    _register_gymnasium_robotics()
+    steps = int(ultra_layout()["max_episode_steps"]) if maze == "ultra" else EPISODE_STEPS[maze]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "AntMaze_*-v4 is out of date": v4 is what Minari's data used
+        env = gym.make(ENV_IDS[task], maze_map=eval_env_map(maze), continuing_task=True, reset_target=False,
+                       max_episode_steps=steps)
+    if maze == "ultra":
+        apply_d4rl_ant_dynamics(env.unwrapped.ant_env.model)
+        env.unwrapped.position_noise_range = 0.0  # D4RL's own reset noise is applied by the eval env
+    return env
+
+
+def flat_observation(ob: dict[str, np.ndarray]) -> np.ndarray:
+    """xy (achieved_goal) followed by the 27 proprioceptive dims: D4RL's 29-dim observation."""
+    return np.concatenate([ob["achieved_goal"], ob["observation"]]).astype(np.float32)
+
+
+class AntMazeEvalEnv:
+    """EvalEnv over a gymnasium-robotics AntMaze with D4RL's fixed goal and 0.5 success radius."""
+
+    def __init__(self, task: str) -> None:
+        self.task = task
+        self.maze, _ = parse_task(task)
+        self.env = make_gym_env(task)
+        self.max_episode_steps = int(self.env.spec.max_episode_steps)
+        self.goal_xy = np.zeros(2)
+
+    @property
+    def unwrapped(self) -> Any:
+        return self.env.unwrapped
+
+    def is_success(self, xy: np.ndarray) -> bool:
+        return bool(np.linalg.norm(np.asarray(xy)[:2] - self.goal_xy) <= SUCCESS_RADIUS)
+
+    def _d4rl_reset(self, seed: int) -> np.ndarray:
+        """D4RL's start noise on the ant and D4RL's goal sampling (ultra); returns the new observation."""
+        rng = np.random.default_rng(seed)
+        ant = self.unwrapped.ant_env
+        qpos = ant.data.qpos.copy() + rng.uniform(-D4RL_QPOS_NOISE, D4RL_QPOS_NOISE, ant.model.nq)
+        qvel = ant.data.qvel.copy() + D4RL_QVEL_NOISE * rng.standard_normal(ant.model.nv)
+        ant.set_state(qpos, qvel)
+        d4rl_map = ultra_d4rl_map()
+        goal = d4rl_cell_xy(d4rl_map, _find_cell(d4rl_map, "g"))
+        goal = goal + rng.uniform(0.0, 0.25 * SCALING, 2) + rng.uniform(0.0, 0.5, 2) * 0.25 * SCALING
+        self.unwrapped.goal = d4rl_to_env_xy(goal, d4rl_map)
+        self.unwrapped.update_target_site_pos()
+        return self.unwrapped._get_obs(ant._get_obs())
+
+    def reset(self, task: EvalTask, seed: int) -> tuple[np.ndarray, np.ndarray]:
+        ob, _ = self.env.reset(seed=seed, options=task.options or None)
+        if self.maze == "ultra":
+            ob = self._d4rl_reset(seed)
+        self.goal_xy = np.array(self.unwrapped.goal, dtype=np.float64)
+        obs = flat_observation(ob)
+        goal = obs.copy()
+        goal[:2] = self.goal_xy
+        return obs, goal
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool]:
+        ob, _, terminated, truncated, _ = self.env.step(np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0))
+        obs = flat_observation(ob)
+        success = self.is_success(obs[:2])
+        return obs, float(success), bool(success or terminated or truncated)
+
+
+# ---------------------------------------------------------------- the suite
+
+
+def ultra_path(kind: str) -> Path:
+    name = ultra_layout()["datasets"][ULTRA_KIND_TO_DATASET[kind]].split()[0]
+    return data_dir() / "antmaze-ultra" / name
+
+
+def _convert_xy(array: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    out = np.array(array, dtype=np.float32, copy=True)
+    out[:, :2] += offset.astype(np.float32)
+    return out
+
+
+@dataclass(frozen=True)
+class AntMazeSuite:
+    name: str = "antmaze"
+    description: str = "D4RL AntMaze medium/large (Minari) and ultra (D4RL HDF5), 29-dim goals, fixed D4RL goal"
+    tasks: tuple[str, ...] = TASKS
+
+    @property
+    def profiles(self) -> dict[str, Profile]:
+        return {
+            "paper": Profile("paper", train_steps=1_000_000, eval_every=100_000, eval_episodes=50),
+            "cpu": Profile("cpu", train_steps=100_000, eval_every=25_000, eval_episodes=10),
+            "smoke": Profile("smoke", train_steps=200, eval_every=100, eval_episodes=1),
+        }
+
+    def _hint(self, task: str) -> str:
+        return f"run `harness data fetch {task}` where there is network"
+
+    def dataset(self, task: str, profile: str) -> GoalDataset:
+        maze, kind = parse_task(task)
+        meta = {"suite": self.name, "task": task, "profile": profile, "xy_frame": "gymnasium-robotics",
+                "env_id": ENV_IDS[task], "maze_unit": SCALING}
+        if maze != "ultra":
+            from harness.data.loaders import load_minari
+
+            data = load_minari(MINARI_IDS[task], observation_keys=MINARI_OBSERVATION_KEYS, hint=self._hint(task))
+            return dataclasses.replace(data, meta={**data.meta, **meta, "minari_id": MINARI_IDS[task]})
+        from harness.data.loaders import load_d4rl_hdf5
+
+        path = ultra_path(kind)
+        data = load_d4rl_hdf5(path, recompute_ends_from_xy=ULTRA_XY_JUMP,
+                              hint=f"{self._hint(task)}, or place the D4RL-format file there by hand")
+        d4rl_map = ultra_d4rl_map()
+        offset = d4rl_to_env_offset(d4rl_map)
+        extras = dict(data.extras)
+        for key in ("infos/qpos", "infos/goal"):
+            if key in extras and extras[key].ndim == 2 and extras[key].shape[1] >= 2:
+                extras[key] = _convert_xy(extras[key], offset)
+        meta.update(env_maze_map=env_map_from_d4rl(d4rl_map), d4rl_to_env_offset=offset.tolist())
+        return dataclasses.replace(
+            data, observations=_convert_xy(data.observations, offset),
+            next_observations=_convert_xy(data.next_observations, offset), extras=extras,
+            meta={**data.meta, **meta},
+        )
+
+    def fetch(self, task: str) -> Path:
+        maze, kind = parse_task(task)
+        if maze != "ultra":
+            return fetch_minari(MINARI_IDS[task])
+        dest = ultra_path(kind)
+        return dest if dest.is_file() else fetch_url(ULTRA_URL.format(name=dest.name), dest)
+
+    def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:
+        parse_task(task)
+        return (EvalTask("d4rl-goal"),)
+
+    def make_env(self, task: str) -> AntMazeEvalEnv:
+        return AntMazeEvalEnv(task)
+
+    def score(self, progress: np.ndarray) -> float:
+        return default_score(progress)
+
+    def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
+        maze, _ = parse_task(task)
+        if maze != "ultra":
+            return {}
+        return {"hiql": {"waysteps": 50}, "gciql": {"discount": 0.995, "expectile": 0.7, "alpha": 1.0}}.get(algo, {})
+
+
+SUITE = AntMazeSuite()

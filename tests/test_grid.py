@@ -1,0 +1,124 @@
+"""`harness run`: a smoke grid completes, survives SIGKILL, isolates failing cells, rejects bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from harness.results import load_failures, load_results
+
+TASKS = "pointmaze-medium-navigate,pointmaze-medium-stitch"
+SMOKE = ["--suite", "pointmaze", "--profile", "smoke", "--steps", "200", "--eval-every", "100",
+         "--eval-episodes", "1", "--quiet"]
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def harness(*args: str, env: dict | None = None, timeout: float = 600) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "harness.cli", *args], capture_output=True, text=True,
+                          timeout=timeout, env={**os.environ, **(env or {})}, cwd=ROOT)
+
+
+def rows_of(out: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(out)): p.read_bytes() for p in sorted((out / "rows").glob("*/*.json"))}
+
+
+@pytest.fixture(scope="module")
+def smoke_grid(tmp_path_factory: pytest.TempPathFactory, session_home: Path) -> Path:
+    out = tmp_path_factory.mktemp("grid") / "run"
+    proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return out
+
+
+def test_smoke_grid_writes_every_row(smoke_grid: Path) -> None:
+    rows = load_results([smoke_grid])
+    assert len(rows) == 2 * 2 * 2 * 2  # tasks x algos x seeds x evaluations
+    assert set(rows["step"]) == {100, 200}
+    assert rows.groupby("cell_id")["final"].sum().eq(1).all()
+    manifest = json.loads((smoke_grid / "manifest.json").read_text())
+    assert {"command", "git_revision", "versions", "machine", "cells"} <= set(manifest)
+    assert len(manifest["cells"]) == 8 and "config" in next(iter(manifest["cells"].values()))
+
+
+def test_same_command_twice_gives_same_scores(smoke_grid: Path, tmp_path: Path) -> None:
+    out = tmp_path / "again"
+    proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    key = ["cell_id", "step"]
+    a = load_results([smoke_grid]).sort_values(key)[key + ["score"]].reset_index(drop=True)
+    b = load_results([out]).sort_values(key)[key + ["score"]].reset_index(drop=True)
+    assert a.equals(b)
+
+
+def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: Path) -> None:
+    out = tmp_path / "killed"
+    args = [sys.executable, "-m", "harness.cli", "run", "--tasks", "pointmaze-medium-navigate", "--algos",
+            "gcbc", "--seeds", "4", "--out", str(out), "--cpus", "1", *SMOKE]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and not list((out / "done").glob("*.json")):
+        time.sleep(0.5)
+    os.killpg(proc.pid, signal.SIGKILL)  # the driver and its local Ray processes die at once
+    proc.wait()
+    before = rows_of(out)
+    done_before = {p.name for p in (out / "done").glob("*.json")}
+    assert done_before and len(done_before) < 4, "the kill should land part-way through the grid"
+    resumed = harness("run", "--tasks", "pointmaze-medium-navigate", "--algos", "gcbc", "--seeds", "4",
+                      "--out", str(out), "--cpus", "1", *SMOKE)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    after = rows_of(out)
+    finished = {k: v for k, v in before.items() if any(k.startswith(d[:-5]) for d in done_before)}
+    assert all(after[k] == v for k, v in finished.items())  # byte-identical
+    assert len(after) == 4 * 2 and len(load_results([out])) == 8  # all cells complete, no duplicates
+
+
+def test_nan_cell_fails_with_reason_and_others_finish(tmp_path: Path, session_home: Path) -> None:
+    out = tmp_path / "nan"
+    env = {"HARNESS_PLUGINS": "harness.algorithms:nan-at=tests.nan_plugin:NAN_AT",
+           "PYTHONPATH": str(ROOT)}
+    proc = harness("run", "--tasks", "pointmaze-medium-navigate", "--algos", "gcbc,nan-at", "--seeds", "1",
+                   "--out", str(out), *SMOKE, env=env)
+    assert proc.returncode == 1  # some cell failed
+    failures = load_failures([out])
+    assert list(failures["algo"]) == ["nan-at"]
+    assert "actor_loss = nan at step 150" in failures["reason"].iloc[0]
+    assert failures["step"].iloc[0] == 150
+    assert (out / "logs" / f"{failures['cell_id'].iloc[0]}.log").read_text().count("Traceback") >= 1
+    rows = load_results([out])
+    assert set(rows["algo"]) == {"gcbc", "nan-at"} and rows[rows.algo == "gcbc"]["final"].any()
+    assert not rows[rows.algo == "nan-at"]["final"].any()  # the step-100 row stays, no final row
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["--suite", "nosuch", "--algos", "gcbc"], "unknown suite 'nosuch'; valid choices: "),
+    (["--suite", "pointmaze", "--algos", "nosuch"], "unknown algorithm 'nosuch'; valid choices: "),
+    (["--suite", "pointmaze", "--algos", "gcbc", "--tasks", "pointmaze-tiny-navigate"], "unknown task"),
+    (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.lr"], "malformed --set"),
+    (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.nosuch=1"], "gcbc has no config field 'nosuch'"),
+    (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.batch_size=big"], "bad value 'big'"),
+])
+def test_bad_input_is_one_clear_line(args: list[str], expected: str, tmp_path: Path) -> None:
+    proc = harness("run", *args, "--out", str(tmp_path / "x"))
+    assert proc.returncode != 0
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and expected in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_sweep_axes_expand_cells() -> None:
+    from harness.grid import expand_cells
+
+    cells = expand_cells("pointmaze", ["pointmaze-medium-stitch"], ["hiql", "gcbc"], [0, 1], "smoke",
+                         ["hiql.waysteps=10,25,50", "all.batch_size=32"])
+    hiql = [c for c in cells if c.algo == "hiql"]
+    assert len(hiql) == 3 * 2 and len(cells) == 3 * 2 + 2
+    assert {dict(c.overrides)["waysteps"] for c in hiql} == {"10", "25", "50"}
+    assert len({c.cell_id for c in cells}) == len(cells)
