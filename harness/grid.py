@@ -43,7 +43,8 @@ def parse_sets(sets: Sequence[str], algos: Sequence[str]) -> dict[str, list[tupl
         if not sep or not dot or not key or not values:
             raise HarnessError(f"malformed --set {item!r}; expected ALGO.FIELD=V1[,V2,...], e.g. hiql.waysteps=10,25")
         if owner != "all" and owner not in axes:
-            raise HarnessError(f"--set {item!r} names algorithm {owner!r}, not in --algos; valid: all, {', '.join(algos)}")
+            valid = ", ".join(["all", *algos])
+            raise HarnessError(f"--set {item!r} names algorithm {owner!r}, not in --algos; valid: {valid}")
         for algo in algos if owner == "all" else [owner]:
             axes[algo].append((key, values.split(",")))
     return axes

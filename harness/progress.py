@@ -48,7 +48,8 @@ class GridProgress:
     def refresh(self, running: Sequence[Cell]) -> None:
         counts = self._counts(running)
         if self.live is not None:
-            table = Table(title=" | ".join(f"{k} {v}" for k, v in counts.items()) + f" | ETA {self._eta(counts['done'])}")
+            title = " | ".join(f"{k} {v}" for k, v in counts.items())
+            table = Table(title=f"{title} | ETA {self._eta(counts['done'])}")
             for col in ("cell", "step", "last score"):
                 table.add_column(col)
             for c in running:

@@ -22,7 +22,6 @@ from harness.errors import HarnessError
 from harness.paths import atomic_path
 from harness.plugin import Algorithm, Spec
 
-
 _COMPILED: dict[tuple, Callable[..., Any]] = {}
 
 

@@ -82,8 +82,9 @@ ENV_IDS = {
 EVAL_CELLS = {"medium": ((1, 1), (6, 6)), "large": ((1, 1), (7, 9))}
 EPISODE_STEPS = {"medium": 1000, "large": 1000}
 
-# The ultra files mark episode boundaries unreliably; a jump of the xy position between consecutive
-# rows larger than this (m; the ant moves < 0.3 m per 0.1 s step) starts a new episode.
+# The ultra files mark episode boundaries unreliably (terminals flag goal hits); HIQL splits episodes
+# where consecutive rows are not continuous. Here: an xy jump between consecutive rows larger than this
+# (m; well above the ant's displacement in one 0.1 s step, well below a reset's jump) starts an episode.
 ULTRA_XY_JUMP = 0.5
 ULTRA_URL = "https://github.com/ZhengyaoJiang/d4rl/releases/download/public/{name}"
 ULTRA_KIND_TO_DATASET = {"diverse": "antmaze-ultra-diverse-v0", "play": "antmaze-ultra-play-v0"}
@@ -151,6 +152,8 @@ def minari_remote_url() -> str:
 def fetch_minari(dataset_id: str) -> Path:
     """`minari.download_dataset`, failing within seconds (one DatasetError line) when offline."""
     where = minari_location() / dataset_id
+    if (where / "data" / "metadata.json").is_file():
+        return where  # already here: nothing to download
     instructions = (f"on a machine with network run `minari download {dataset_id}` and copy the folder "
                     f"{dataset_id} to {where} (the folder MINARI_DATASETS_PATH points at)")
     require_network(minari_remote_url(), instructions)
@@ -226,10 +229,6 @@ def env_map_from_d4rl(maze_map: list[list[Any]]) -> list[list[Any]]:
         return c.lower() if isinstance(c, str) else int(c)
 
     return [[cell(c) for c in row] for row in reversed(maze_map)]
-
-
-def env_cell_of_d4rl_cell(maze_map: list[list[Any]], ij: tuple[int, int]) -> tuple[int, int]:
-    return len(maze_map) - 1 - ij[0], ij[1]
 
 
 def eval_env_map(maze: str) -> list[list[Any]]:
@@ -382,8 +381,9 @@ class AntMazeSuite:
         from harness.data.loaders import load_d4rl_hdf5
 
         path = ultra_path(kind)
+        url = ULTRA_URL.format(name=path.name)
         data = load_d4rl_hdf5(path, recompute_ends_from_xy=ULTRA_XY_JUMP,
-                              hint=f"{self._hint(task)}, or place the D4RL-format file there by hand")
+                              hint=f"{self._hint(task)}, or download {url} to that path by hand")
         d4rl_map = ultra_d4rl_map()
         offset = d4rl_to_env_offset(d4rl_map)
         extras = dict(data.extras)

@@ -6,8 +6,10 @@ Observations follow HIQL: the first 30 dims of D4RL's kitchen observation, i.e. 
 
 Goal (HIQL's evaluation): D4RL's 30-dim goal vector (zeros, with each of the task's 4 subtasks' target
 joint values written at its object indices) whose robot dims 0:9 are replaced by the robot joints of
-a reset state. Progress = completed subtasks / 4 (the env's `info['episode_task_completions']`;
-a subtask is complete when its joints are within 0.3 of the target), score = progress x 100.
+a reset state (HIQL takes them from the dataset's first observation, itself a reset state; here they
+are the evaluation episode's own reset state). Progress = completed subtasks / 4 (the env's
+`info['episode_task_completions']`; a subtask is complete when its joints are within 0.3 of the
+target), score = progress x 100.
 Evaluation env: FrankaKitchen-v1 with the dataset's 4 tasks, 280 steps, ending when all 4 are done.
 """
 
@@ -120,7 +122,8 @@ class KitchenSuite:
             raise DatasetError(f"Minari dataset {MINARI_IDS[task]!r} has {data.obs_dim}-dim observations, expected "
                                "FrankaKitchen-v1's 59; fetch it again")
         return dataclasses.replace(
-            data, observations=data.observations[:, QPOS_INDEX], next_observations=data.next_observations[:, QPOS_INDEX],
+            data, observations=data.observations[:, QPOS_INDEX],
+            next_observations=data.next_observations[:, QPOS_INDEX],
             meta={**data.meta, "suite": self.name, "task": task, "profile": profile, "minari_id": MINARI_IDS[task],
                   "subtasks": list(SUBTASKS[task])},
         )

@@ -126,7 +126,8 @@ def test_antmaze_tasks_env_ids_and_overrides() -> None:
     assert registry.get_suite("antmaze") is A.SUITE
     hiql, gciql = registry.get_algorithm("hiql"), registry.get_algorithm("gciql")
     ultra = hiql.config("paper", A.SUITE.algo_overrides("antmaze-ultra-play", "hiql"))
-    assert ultra.waysteps == 50 and hiql.config("paper", A.SUITE.algo_overrides("antmaze-large-play", "hiql")).waysteps == 25
+    assert ultra.waysteps == 50
+    assert hiql.config("paper", A.SUITE.algo_overrides("antmaze-large-play", "hiql")).waysteps == 25
     iql = gciql.config("paper", A.SUITE.algo_overrides("antmaze-ultra-diverse", "gciql"))
     assert (iql.discount, iql.expectile, iql.alpha) == (0.995, 0.7, 1.0)
     iql = gciql.config("paper", A.SUITE.algo_overrides("antmaze-medium-play", "gciql"))
@@ -253,8 +254,9 @@ def test_ultra_eval_env_uses_d4rl_goal_start_and_ant() -> None:
         assert np.abs(A.env_to_d4rl_xy(obs[:2], A.ultra_d4rl_map())).max() <= 0.1  # D4RL start: origin +- 0.1
         goals.append(goal[:2])
     assert len({tuple(np.round(g, 4)) for g in goals}) == 5
-    np.testing.assert_array_equal(env.reset(EvalTask("d4rl-goal"), seed=3)[1], env.reset(EvalTask("d4rl-goal"), 3)[1])
-    _place_ant(env, goals[-1] + [0.0, 0.4])
+    _, goal = env.reset(EvalTask("d4rl-goal"), seed=3)
+    np.testing.assert_array_equal(goal[:2], goals[3])  # the goal is drawn from the episode seed
+    _place_ant(env, goal[:2] + [0.0, 0.4])
     assert env.step(np.zeros(8))[1] == 1.0
 
 
@@ -265,6 +267,7 @@ def test_antmaze_minari_data_collector_smoke_cell(homes: Path) -> None:
 
     data = A.SUITE.dataset("antmaze-medium-diverse", "smoke")
 
+    assert A.SUITE.fetch("antmaze-medium-diverse") == homes / "minari" / "D4RL/antmaze/medium-diverse-v1"  # no download
     episodes = list(source.iterate_episodes())
     assert data.obs_dim == 29 and data.action_dim == 8 and data.num_episodes == 3 and data.size == 45
     first = episodes[0].observations
@@ -498,12 +501,14 @@ def _cli(args: list[str], homes: Path) -> tuple[int, str, float]:
 @pytest.mark.parametrize(
     ("args", "needles"),
     [
-        (["data", "fetch", "antmaze-medium-diverse"], ["cannot reach", "minari download D4RL/antmaze/medium-diverse-v1"]),
+        (["data", "fetch", "antmaze-medium-diverse"],
+         ["cannot reach", "minari download D4RL/antmaze/medium-diverse-v1"]),
         (["data", "fetch", "antmaze-ultra-play"], ["cannot reach", "multigoal_False_sparse.hdf5", "antmaze-ultra"]),
         (["data", "fetch", "kitchen-partial"], ["cannot reach", "D4RL/kitchen/partial-v2"]),
         (["data", "fetch", "antmaze-large-navigate-v0"], ["cannot reach", "antmaze-large-navigate-v0-val.npz"]),
         (["data", "info", "antmaze-medium-diverse", "--profile", "smoke"], ["not found", "MINARI_DATASETS_PATH"]),
-        (["data", "info", "antmaze-ultra-diverse", "--profile", "smoke"], ["not found", "harness data fetch"]),
+        (["data", "info", "antmaze-ultra-diverse", "--profile", "smoke"],
+         ["not found", "harness data fetch", "github.com/ZhengyaoJiang/d4rl/releases"]),
         (["data", "info", "calvin", "--profile", "smoke"], ["not found", "calvin.gz", "--allow-pickle"]),
     ],
 )
