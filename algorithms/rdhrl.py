@@ -216,15 +216,16 @@ def te_batch(key: jax.Array, tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.
     lies in [t1, t2'] on tau (Eq. 9). `te_masks` is gamma^(d-1) (1 - r), so that HIQL's value_loss
     target r + gamma * mask * TE^-(s_{t2}, g) is Eq. 8's r + gamma^d (1 - r) TE^-(s_{t2}, g).
     """
-    k_start, k_region, k_goal = jax.random.split(key, 3)
+    k_uniform, k_goal = jax.random.split(key)
+    u_start, u_region = jax.random.uniform(k_uniform, (2, cfg.batch_size))
     starts = tables["te_start_index"]
-    t1 = starts[jax.random.randint(k_start, (cfg.batch_size,), 0, starts.shape[0])]
+    n_starts = starts.shape[0]
+    t1 = starts[jnp.minimum(jnp.floor(u_start * n_starts).astype(jnp.int32), n_starts - 1)]
     t2_own = tables["next_entry_index"][t1]
-    if cfg.cross_trajectory:
+    if cfg.cross_trajectory:  # a uniform entry of region c_{s_{t2'}} through the CSR index
         region = tables["labels"][t2_own]
         lo, hi = tables["region_entry_ptr"][region], tables["region_entry_ptr"][region + 1]
-        u = jax.random.uniform(k_region, t1.shape)
-        j = jnp.minimum(lo + jnp.floor(u * (hi - lo)).astype(jnp.int32), hi - 1)
+        j = jnp.minimum(lo + jnp.floor(u_region * (hi - lo)).astype(jnp.int32), hi - 1)
         t2 = tables["region_entry_idx"][j]
     else:
         t2 = t2_own

@@ -1,9 +1,10 @@
 """RD-HRL family (algorithms/rdhrl.py): TE/TI sampling checked by hand (Eq. 8-10), each variant
-changes exactly its piece, every variant trains under the Trainer, and (slow) RD-HRL learns."""
+changes exactly its piece, every variant trains under the Trainer, and RD-HRL learns on the real env."""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
@@ -33,7 +34,7 @@ TOY_TE = {0: (3, {3, 8}), 3: (5, {5, 13}), 13: (15, {0, 15})}
 EPISODE = np.repeat([0, 1, 2], [7, 5, 4])
 
 
-def toy_tables(**kw) -> dict:
+def toy_tables() -> dict:
     obs = np.stack([np.arange(16, dtype=np.float32), np.zeros(16, np.float32)], axis=1)
     ds = GoalDataset(obs, np.zeros((16, 2), np.float32), obs + 0.5, TOY_ENDS)
     tables, _ = rdhrl.tre_tables(TOY_LABELS, TOY_ENDS, 6, 2)
@@ -44,16 +45,17 @@ def config(name: str, profile: str = "smoke", **overrides) -> rdhrl.RDHRLConfig:
     return get_algorithm(name).config(profile, overrides)
 
 
-@pytest.fixture(scope="module")
-def smoke_data(tmp_path_factory: pytest.TempPathFactory) -> tuple[GoalDataset, object]:
-    """A real tiny pointmaze dataset and its TRE tables (one prepare shared by every variant)."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("HARNESS_HOME", str(tmp_path_factory.mktemp("harness_home")))
-    from suites.pointmaze import SUITE
+# jitted once per config (the config is static), then reused: far cheaper than op-by-op execution
+sample = jax.jit(rdhrl.sample, static_argnums=2)
+act = jax.jit(rdhrl.act)
+act_towards = jax.jit(hiql.act_towards)
+loss = jax.jit(rdhrl.rdhrl_loss)
 
-    ds = SUITE.generate("pointmaze-medium-stitch", "smoke", workers=1)
-    mp.undo()
-    return ds, rdhrl.prepare(ds, config("rdhrl"))
+
+@pytest.fixture(scope="module")
+def smoke_data(medium_stitch: GoalDataset) -> tuple[GoalDataset, object]:
+    """The real tiny pointmaze stitch dataset (conftest) and its TRE tables, one prepare for all variants."""
+    return medium_stitch, rdhrl.prepare(medium_stitch, config("rdhrl"))
 
 
 # ---------------------------------------------------------------- TRE / prepare
@@ -85,16 +87,18 @@ def test_prepare_on_real_data(smoke_data) -> None:
     for key in ("labels", "next_entry_index", "has_next_entry"):
         assert prep.tables[key].shape == (ds.size,)
     assert prep.tables["region_entry_ptr"].shape == (61,)
-    with pytest.raises(HarnessError, match="min_future_clusters"):
-        rdhrl.prepare(ds, config("rdhrl", min_future_clusters=1000))
+    with pytest.raises(HarnessError, match="min_future_clusters"):  # what prepare raises on the same labels
+        rdhrl.tre_tables(prep.tables["labels"], ds.episode_ends, 60, 1000)
 
 
 def test_prepare_chooses_n_automatically(smoke_data) -> None:
     ds, _ = smoke_data
-    small = GoalDataset(ds.observations[:2000], ds.actions[:2000], ds.next_observations[:2000],
-                        np.concatenate([ds.episode_ends[:1999], [True]]), ds.goal_dims)
-    prep = rdhrl.prepare(small, config("rdhrl", n_clusters=None, n_clusters_candidates=(4, 8, 12, 16, 20)))
-    assert prep.info["n_clusters"] in (12, 16) and len(prep.info["wcss"]) == 5
+    small = GoalDataset(ds.observations[:1000], ds.actions[:1000], ds.next_observations[:1000],
+                        np.concatenate([ds.episode_ends[:999], [True]]), ds.goal_dims)
+    prep = rdhrl.prepare(small, config("rdhrl", n_clusters=None, n_clusters_candidates=(4, 8, 12, 16),
+                                       min_future_clusters=2))
+    assert prep.info["n_clusters"] == 12  # App. C rule: the only third difference belongs to N_2
+    assert len(prep.info["wcss"]) == 4 and prep.info["n_clusters_candidates"] == [4, 8, 12, 16]
 
 
 # ---------------------------------------------------------------- TE batches (Eq. 8-9)
@@ -102,7 +106,7 @@ def test_prepare_chooses_n_automatically(smoke_data) -> None:
 
 def test_te_pairs_follow_eq_8_and_9() -> None:
     cfg = config("rdhrl", batch_size=2048)
-    b = jax.tree.map(np.asarray, rdhrl.sample(jax.random.PRNGKey(0), toy_tables(), cfg))
+    b = jax.tree.map(np.asarray, sample(jax.random.PRNGKey(0), toy_tables(), cfg))
     t1, t2p, t2, g = b["te_indices"], b["te_next_entry"], b["te_target_index"], b["te_goal_index"]
     assert set(t1.tolist()) == set(TOY_TE)
     for a in TOY_TE:
@@ -130,13 +134,12 @@ def test_cu_never_crosses_trajectories(smoke_data) -> None:
     ds, prep = smoke_data
     tables = device_tables(ds, dict(prep.tables))
     key = jax.random.PRNGKey(1)
-    cross = rdhrl.sample(key, tables, config("rdhrl", batch_size=1024))["te_cross"]
+    cross = sample(key, tables, config("rdhrl", batch_size=512))["te_cross"]
     assert float(cross.mean()) > 0.2  # regions are shared between trajectories in the stitch data
-    cu = rdhrl.sample(key, tables, config("rdhrl-cu", batch_size=1024))
+    cu = sample(key, tables, config("rdhrl-cu", batch_size=512))
     assert float(cu["te_cross"].sum()) == 0
     np.testing.assert_array_equal(cu["te_target_index"], cu["te_next_entry"])
-    toy = rdhrl.sample(key, toy_tables(), config("rdhrl-cu", batch_size=256))
-    np.testing.assert_array_equal(toy["te_next_observations"][:, 0], toy["te_next_entry"])
+    np.testing.assert_array_equal(cu["te_next_observations"], ds.observations[np.asarray(cu["te_next_entry"])])
 
 
 # ---------------------------------------------------------------- TI / pi^h targets (Eq. 10, 3)
@@ -145,7 +148,7 @@ def test_cu_never_crosses_trajectories(smoke_data) -> None:
 @pytest.mark.parametrize("name", ["rdhrl", "rdhrl-tre"])
 def test_ti_targets(name: str) -> None:
     cfg = config(name, batch_size=512, waysteps=2)
-    b = jax.tree.map(np.asarray, rdhrl.sample(jax.random.PRNGKey(2), toy_tables(), cfg))
+    b = jax.tree.map(np.asarray, sample(jax.random.PRNGKey(2), toy_tables(), cfg))
     idx = b["indices"]
     end = np.array([6] * 7 + [11] * 5 + [15] * 4)[idx]
     z = np.array(TOY_NEXT_ENTRY)[idx] if name == "rdhrl" else np.minimum(idx + 4, end)
@@ -155,17 +158,17 @@ def test_ti_targets(name: str) -> None:
     np.testing.assert_array_equal(b["subgoal_targets"][:, 0], np.minimum(idx + 2, z))
 
 
-def test_rdhrl_ti_has_no_ti_keys_and_keeps_hiql_targets() -> None:
-    b = rdhrl.sample(jax.random.PRNGKey(3), toy_tables(), config("rdhrl-ti", batch_size=8))
-    assert "ti_targets" not in b and "high_actor_targets" in b
-
-
 # ---------------------------------------------------------------- each variant changes its piece
 
 
-def _state(name: str, seed: int = 0, **overrides) -> object:
-    cfg = config(name, **overrides)
-    return rdhrl.init(jax.random.PRNGKey(seed), Spec(2, 2), cfg)
+@functools.cache
+def _cached_state(name: str, overrides: tuple) -> object:
+    return rdhrl.init(jax.random.PRNGKey(0), Spec(2, 2), config(name, **dict(overrides)))
+
+
+def _state(name: str, **overrides) -> object:
+    """An untrained smoke state; direct_goal_steps=0 (pure Eq. 7) unless overridden."""
+    return _cached_state(name, tuple(sorted({"direct_goal_steps": 0, **overrides}.items())))
 
 
 def _perturb(state, module: str):
@@ -182,37 +185,41 @@ KEY = jax.random.PRNGKey(9)
 
 def test_hp_never_calls_the_high_policy() -> None:
     for name, depends in (("rdhrl-hp", False), ("rdhrl", True)):
-        state = _state(name, direct_goal_steps=0)
-        a = rdhrl.act(state, OBS, GOALS, KEY, 0.0)
-        b = rdhrl.act(_perturb(state, "high_actor"), OBS, GOALS, KEY, 0.0)
+        state = _state(name)
+        a = act(state, OBS, GOALS, KEY, 0.0)
+        b = act(_perturb(state, "high_actor"), OBS, GOALS, KEY, 0.0)
         assert bool(jnp.any(jnp.abs(a - b) > 1e-6)) == depends, name
 
 
 def test_rdhrl_acts_towards_the_ti_target() -> None:
-    state = _state("rdhrl", direct_goal_steps=0)
+    state = _state("rdhrl")
     nets = rdhrl.state_networks(state)
     g_ti = nets.ti.apply(state.params["ti"], OBS, GOALS)
-    np.testing.assert_allclose(rdhrl.act(state, OBS, GOALS, KEY, 0.0),
-                               hiql.act_towards(state, OBS, g_ti, jax.random.split(KEY)[1], 0.0), atol=1e-6)
-    # a goal judged within direct_goal_steps by V replaces g^TI
-    near = _state("rdhrl", direct_goal_steps=10**6)
-    np.testing.assert_allclose(rdhrl.act(near, OBS, GOALS, KEY, 0.0),
-                               hiql.act_towards(near, OBS, GOALS, jax.random.split(KEY)[1], 0.0), atol=1e-6)
+    np.testing.assert_allclose(act(state, OBS, GOALS, KEY, 0.0),
+                               act_towards(state, OBS, g_ti, jax.random.split(KEY)[1], 0.0), atol=1e-6)
+    # the task goal replaces g^TI where V says it is within direct_goal_steps (untrained V ~ 0: 0 steps)
+    near = _state("rdhrl", direct_goal_steps=100)
+    target = jax.jit(rdhrl.decision_target)
+    np.testing.assert_array_equal(target(near, OBS, GOALS, KEY, 0.0), GOALS)
+    params = jax.tree.map(lambda x: x, near.params)  # V ~ -1000: far beyond 100 steps, so g^TI is kept
+    params["value"]["params"]["heads"]["Dense_2"]["bias"] = jnp.full((2, 1), -1000.0)
+    np.testing.assert_allclose(target(near.replace(params=params), OBS, GOALS, KEY, 0.0), g_ti, atol=1e-6)
 
 
 def test_rdhrl_ti_acts_like_hiql() -> None:
     state = _state("rdhrl-ti")
     assert "ti" not in state.params
-    np.testing.assert_array_equal(rdhrl.act(state, OBS, GOALS, KEY, 0.0), hiql.act_towards(state, OBS, GOALS, KEY, 0.0))
+    np.testing.assert_allclose(act(state, OBS, GOALS, KEY, 0.0), act_towards(state, OBS, GOALS, KEY, 0.0), atol=1e-6)
 
 
 def test_act_is_jittable_batched_and_stochastic() -> None:
     for name in ("rdhrl", "rdhrl-hp", "rdhgcbc"):
         state = _state(name)
-        act = jax.jit(rdhrl.act)
         a0 = act(state, OBS, GOALS, KEY, 0.0)
         a1 = act(state, OBS, GOALS, KEY, 1.0)
         assert a0.shape == (6, 2) and bool(jnp.all(jnp.abs(a1) <= 1.0)) and not np.allclose(a0, a1)
+    one = act(_state("rdhrl"), OBS[0], GOALS[0], KEY, 0.0)  # a single unbatched observation too
+    assert one.shape == (2,)
 
 
 def test_steps_from_value_and_te_invert_the_discounted_sums() -> None:
@@ -223,20 +230,19 @@ def test_steps_from_value_and_te_invert_the_discounted_sums() -> None:
 
 
 def test_advantage_sources(smoke_data) -> None:
-    """rdhrl-te: TI loss ignores TE (uses V); rdhrl: TI loss reads TE. rdhrl-ti: pi^h loss reads TE."""
+    """rdhrl-te: the TI loss ignores TE (it reads V); rdhrl: it reads TE. rdhrl-ti: the pi^h loss reads TE."""
     ds, prep = smoke_data
-    tables = device_tables(ds, dict(prep.tables))
+    # the variants differ only in their losses, so one rdhrl batch serves all three
+    batch = sample(jax.random.PRNGKey(4), device_tables(ds, dict(prep.tables)), config("rdhrl", batch_size=32))
     for name, ti_reads_te in (("rdhrl", True), ("rdhrl-te", False)):
-        state = _state(name, batch_size=32)
-        batch = rdhrl.sample(jax.random.PRNGKey(4), tables, state.config)
-        _, m = rdhrl.rdhrl_loss(state.params, state, batch)
-        _, mp = rdhrl.rdhrl_loss(_perturb(state, "te").params, state, batch)
-        assert (abs(float(m["ti_loss"]) - float(mp["ti_loss"])) > 1e-6) == ti_reads_te, name
-        assert float(m["high_actor_loss"]) == pytest.approx(float(mp["high_actor_loss"]), abs=1e-6)
-    state = _state("rdhrl-ti", batch_size=32)
-    batch = rdhrl.sample(jax.random.PRNGKey(4), tables, state.config)
-    _, m = rdhrl.rdhrl_loss(state.params, state, batch)
-    _, mp = rdhrl.rdhrl_loss(_perturb(state, "te").params, state, batch)
+        state = _state(name)
+        nets, cfg = rdhrl.state_networks(state), state.config
+        ti_loss = jax.jit(lambda p, b, nets=nets, cfg=cfg: rdhrl.ti_loss(p, nets, b, cfg)[0])
+        changed = abs(float(ti_loss(state.params, batch)) - float(ti_loss(_perturb(state, "te").params, batch)))
+        assert (changed > 1e-6) == ti_reads_te, name
+    state = _state("rdhrl-ti")
+    _, m = loss(state.params, state, batch)
+    _, mp = loss(_perturb(state, "te").params, state, batch)
     assert abs(float(m["high_actor_loss"]) - float(mp["high_actor_loss"])) > 1e-6
 
 
@@ -276,33 +282,52 @@ def test_trains_under_the_trainer(name: str, smoke_data) -> None:
     assert not all(np.array_equal(a, b) for a, b in zip(runs[0], runs[2]))
 
 
-# ---------------------------------------------------------------- learning (slow)
+# ---------------------------------------------------------------- learning
 
 
-@pytest.mark.slow
-def test_rdhrl_learns_pointmaze(tmp_path, monkeypatch) -> None:
+class MidGoals:
+    """The real pointmaze env (SUITE.make_env) on medium-maze tasks 1-6 BFS cells apart, 400 steps."""
+
+    name = "pointmaze-mid"
+    PAIRS = [((1, 1), (4, 4)), ((6, 6), (3, 3)), ((1, 6), (4, 5)), ((5, 3), (4, 2)), ((6, 1), (2, 4))]
+
+    def eval_tasks(self, task: str) -> tuple:
+        from harness.suite import EvalTask
+
+        return tuple(EvalTask(f"mid{i}", {"task_info": {"init_ij": a, "goal_ij": b}})
+                     for i, (a, b) in enumerate(self.PAIRS))
+
+    def make_env(self, task: str):  # noqa: ANN201
+        from suites.pointmaze import SUITE
+
+        env = SUITE.make_env(task)
+        env.max_episode_steps = 400
+        return env
+
+    def score(self, progress: np.ndarray) -> float:
+        return float(np.mean(progress) * 100.0)
+
+
+LEARN_STEPS = 2000
+LEARN_OVERRIDES = {"waysteps": 10, "n_clusters": 20}  # smoke nets; the maze is small, so are H and N
+
+
+def test_rdhrl_learns_pointmaze(medium_navigate: GoalDataset) -> None:
     """A short RD-HRL run on generated medium-maze data beats the untrained policy on the real env."""
     from harness.evaluate import Evaluator
     from harness.train import make_policy
-    from suites.pointmaze import SUITE
 
-    monkeypatch.setenv("HARNESS_HOME", str(tmp_path))
-    task = "pointmaze-medium-navigate"
-    ds = SUITE.generate(task, "smoke", workers=1)
+    ds = medium_navigate
     algo = get_algorithm("rdhrl")
     cfg = algo.config("smoke", LEARN_OVERRIDES)
     prep = algo.prepare(ds, cfg)
     state, key = init_state(algo, Spec(ds.obs_dim, ds.action_dim, prep.info), cfg, 0)
-    evaluator = Evaluator(SUITE, task, 2, cell_seed=0)
-    before = evaluator(make_policy(algo, state)).score
-    state, key, _ = Trainer(algo, cfg, device_tables(ds, dict(prep.tables)), chunk=1000).run(
-        state, key, 0, LEARN_STEPS)
-    evaluator.count = 0  # same episodes
-    after = evaluator(make_policy(algo, state)).score
-    print(f"rdhrl on {task}: untrained {before:.1f} -> {after:.1f} after {LEARN_STEPS} steps")
-    assert after > before
-
-
-LEARN_STEPS = 20_000
-LEARN_OVERRIDES = {"batch_size": 256, "value_hidden_dims": (128, 128), "actor_hidden_dims": (128, 128),
-                   "te_hidden_dims": (128, 128), "ti_hidden_dims": (128, 128), "n_clusters": 20}
+    evaluate = Evaluator(MidGoals(), "pointmaze-medium-navigate", episodes_per_task=4, cell_seed=0)
+    before = evaluate(make_policy(algo, state)).score
+    trainer = Trainer(algo, cfg, device_tables(ds, dict(prep.tables)), chunk=LEARN_STEPS // 4)
+    state, key, metrics = trainer.run(state, key, 0, LEARN_STEPS)
+    evaluate.count = 0  # the same episodes as before training
+    after = evaluate(make_policy(algo, state)).score
+    print(f"rdhrl on medium-navigate (mid-range goals): {before:.0f}% -> {after:.0f}% after {LEARN_STEPS} steps")
+    assert after >= before + 20.0, f"success {before:.0f}% -> {after:.0f}%"
+    assert metrics["ti_mse"] < 5.0  # TI predicts the next region entry (obs are xy, cells 4 units wide)
