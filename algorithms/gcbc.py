@@ -69,7 +69,7 @@ def sample(key: jax.Array, tables: Tables, config: GCBCConfig) -> dict:
 def profiles(paper: GCBCConfig) -> dict[str, GCBCConfig]:
     return {
         "paper": paper,
-        "cpu": dataclasses.replace(paper, batch_size=256),
+        "cpu": dataclasses.replace(paper, batch_size=128),
         "smoke": dataclasses.replace(paper, batch_size=64, actor_hidden_dims=(32, 32)),
     }
 

@@ -107,7 +107,7 @@ def sample(key: jax.Array, tables: Tables, config: GCIQLConfig) -> dict:
 def profiles(paper: GCIQLConfig) -> dict[str, GCIQLConfig]:
     return {
         "paper": paper,
-        "cpu": dataclasses.replace(paper, batch_size=256, value_hidden_dims=(256, 256)),
+        "cpu": dataclasses.replace(paper, batch_size=128, value_hidden_dims=(256, 256)),
         "smoke": dataclasses.replace(paper, batch_size=64, value_hidden_dims=(32, 32), actor_hidden_dims=(32, 32)),
     }
 

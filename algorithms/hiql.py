@@ -63,10 +63,10 @@ class HierarchicalConfig:
 
 
 def profiles(paper: HierarchicalConfig) -> dict[str, HierarchicalConfig]:
-    """paper: HIQL's published settings; cpu: 2x256 nets, batch 256; smoke: tiny."""
+    """paper: HIQL's published settings; cpu: 2x256 nets, batch 128 (see suites for the budget); smoke: tiny."""
     return {
         "paper": paper,
-        "cpu": dataclasses.replace(paper, batch_size=256, value_hidden_dims=(256, 256)),
+        "cpu": dataclasses.replace(paper, batch_size=128, value_hidden_dims=(256, 256)),
         "smoke": dataclasses.replace(paper, batch_size=64, value_hidden_dims=(32, 32), actor_hidden_dims=(32, 32)),
     }
 

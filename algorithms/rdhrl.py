@@ -115,7 +115,7 @@ def validate(cfg: RDHRLConfig) -> None:
 
 
 def profiles(paper: RDHRLConfig) -> dict[str, RDHRLConfig]:
-    """hiql.profiles (cpu: 2x256 nets, batch 256; smoke: tiny), with the TE/TI nets reduced alike."""
+    """hiql.profiles (cpu: 2x256 nets, batch 128; smoke: tiny), with the TE/TI nets reduced alike."""
     base = hiql.profiles(paper)
     return {
         "paper": base["paper"],

@@ -42,6 +42,15 @@ ULTRA_EVAL_TASKS = (((1, 1), (10, 14)), ((10, 14), (1, 1)), ((1, 14), (10, 2)), 
 NUM_EVAL_TASKS = 5
 EPISODE_LIMIT = {"medium": 1000, "large": 1000, "giant": 1000, "ultra": 2000}
 
+# RD-HRL's TRE on point mazes. OGBench's point-maze data walk every corridor in both directions, so
+# a corridor cluster already has 3 successor clusters (itself and both neighbours) and the paper's
+# FDI > 0 rule (FDI*N+2 >= 3, tuned on antmaze-ultra with N = 60) marks nearly every cluster a
+# transition region (57 of 60 on medium). Requiring 4 successors keeps the junctions, where
+# trajectories meet and part (`harness data regions pointmaze-medium-navigate --n-clusters 20
+# --min-future-clusters 4` shows them); N scales with the maze's free cells (medium 26 -> 20).
+# These are suite defaults, overridable and sweepable with --set rdhrl.n_clusters=... .
+RDHRL_MAZE_TRE = {"medium": 20, "large": 35, "giant": 66, "ultra": 68}
+
 # Dataset sizes (episodes, steps per episode) per profile. `paper` = OGBench's published sizes;
 # `cpu` keeps them (each is ~1M steps and generates in about a minute on 2 cores); `smoke` is tiny.
 DATASET_SIZES: dict[str, dict[str, tuple[int, int]]] = {
@@ -221,7 +230,9 @@ class PointMazeSuite:
     def profiles(self) -> dict[str, Profile]:
         return {
             "paper": Profile("paper", train_steps=1_000_000, eval_every=100_000, eval_episodes=10),
-            "cpu": Profile("cpu", train_steps=30_000, eval_every=10_000, eval_episodes=10),
+            # cpu: one HIQL cell on medium-navigate (2x256 nets, batch 128) trains and evaluates in
+            # about 3 minutes on 2 cores and reaches ~55-60% (OGBench: 79% at 1M steps, 3x512, batch 1024).
+            "cpu": Profile("cpu", train_steps=18_000, eval_every=9_000, eval_episodes=10),
             "smoke": Profile("smoke", train_steps=200, eval_every=100, eval_episodes=2),
         }
 
@@ -272,6 +283,10 @@ class PointMazeSuite:
         return default_score(progress)
 
     def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
+        """RD-HRL family on point mazes: fewer clusters and FDI*N+2 >= 4 (see RDHRL_MAZE_TRE)."""
+        if algo.startswith("rdh"):
+            maze, _ = parse_task(task)
+            return {"n_clusters": RDHRL_MAZE_TRE[maze], "min_future_clusters": 4}
         return {}
 
 
