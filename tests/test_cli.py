@@ -54,3 +54,23 @@ def test_bad_input_is_one_line(args: list[str], expected: str) -> None:
     assert proc.returncode != 0
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and expected in lines[0], proc.stderr
+
+
+def test_truncated_hdf5_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A corrupt antmaze-ultra file placed by the user: exit != 0, one line naming the file."""
+    import h5py
+    import numpy as np
+
+    from suites.antmaze import ultra_path
+
+    monkeypatch.setenv("HARNESS_HOME", str(tmp_path / "home"))
+    path = ultra_path("diverse")
+    path.parent.mkdir(parents=True)
+    with h5py.File(path, "w") as f:
+        for key, shape in [("observations", (5000, 29)), ("actions", (5000, 8)), ("rewards", (5000,)),
+                           ("terminals", (5000,)), ("timeouts", (5000,))]:
+            f[key] = np.zeros(shape, np.float32)
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    proc = harness("data", "info", "antmaze-ultra-diverse")
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode != 0 and len(lines) == 1 and str(path) in lines[0], proc.stderr
