@@ -972,4 +972,22 @@ def render_report(
         for cap, header, body in grids
     ]
     parts += [style.comment("Plots: " + ", ".join(map(str, written))) + "\n"] if written else []
+    parts += [style.comment(line) + "\n" for line in provenance(dirs)]
     return "\n".join(parts)
+
+
+def provenance(dirs: Sequence[Path]) -> list[str]:
+    """What made the numbers: each run dir's command, git revision, key versions and machine."""
+    lines = []
+    for d in dirs:
+        path = Path(d) / "manifest.json"
+        if not path.exists():
+            continue
+        m = json.loads(path.read_text())
+        versions = ", ".join(f"{k} {v}" for k, v in m.get("versions", {}).items()
+                             if k in ("rdhrl-harness", "jax", "flax", "mujoco", "ogbench", "ray"))
+        machine = m.get("machine", {})
+        lines.append(f"Run {d}: `{m.get('command', '?')}` at git {m.get('git_revision', '?')}, started "
+                     f"{m.get('started', '?')}; {versions}; {machine.get('platform', '?')}, "
+                     f"{machine.get('cpus', '?')} CPUs.")
+    return lines
