@@ -256,7 +256,7 @@ def test_variant_configs() -> None:
     for name, diff in expected.items():
         assert config(name) == dataclasses.replace(base, **diff), name
     cpu = config("rdhrl", "cpu")
-    assert cpu.batch_size == 256 and cpu.value_hidden_dims == (256, 256) and cpu.te_hidden_dims == (256, 256)
+    assert cpu.batch_size == 128 and cpu.value_hidden_dims == (256, 256) and cpu.te_hidden_dims == (256, 256)
     with pytest.raises(HarnessError):
         rdhrl.init(jax.random.PRNGKey(0), Spec(2, 2), config("rdhgcbc", ti_advantage="value"))
 
