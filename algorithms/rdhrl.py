@@ -6,7 +6,7 @@ The reliability-driven decision mechanism is added to HIQL:
       the skeleton tau_hat of every trajectory and the CSR index of region entry states.
   TE (Eq. 8-9): a twin goal value TE(s, g) updated only between consecutive region entries
       s_{t1} in z_i -> s_{t2} in z_{i+1}, where s_{t2} is any trajectory's entry state of z_{i+1}
-      (cross-trajectory backup), with reward 1 if g is reached on [t1, t2'] and discount gamma^d.
+      (cross-trajectory backup), discount gamma^d and the reward of reaching g on [t1, t2'] (Eq. 9).
   TI (Eq. 10): a Gaussian head TI(g^TI | s, g) over the raw observation, AWR-trained to predict the
       own trajectory's next region entry s_z with weight exp(beta^d * A^TI), A^TI from TE.
   pi^h (Eq. 3 with g := s_z), pi^l (Eq. 4) and V (Eq. 11) are HIQL's (hiql.actor_losses / value_loss).
@@ -24,8 +24,14 @@ Variants (Section 4.3, App. G.3, G.7), all `RDHRLConfig` fields:
 Choices where the paper is silent (all documented config options):
   * TE start states s_{t1}: region ENTRY steps that have a next entry on their own trajectory
     (uniform over them); s_{t2} a uniform entry state of z_{i+1} = c_{s_{t2'}} from any trajectory.
-  * TE goals: HIQL's value-goal mixture relative to t1 (current / geometric future / random);
-    rewards {0, 1} as Eq. 9 (V keeps HIQL's {-1, 0}). Eq. 8 writes an L2 norm; like the issue asks
+  * TE goals: HIQL's value-goal mixture relative to t1 (current / geometric future / random).
+  * TE rewards (`te_reward`): "negative" (default) is HIQL's -1 per step summed over the macro-step,
+    r = -(1 - gamma^k) / (1 - gamma) with k = steps until g is reached on [t1, t2'] (then the
+    backup stops) or k = d; TE then lives on V's scale, so A^TI with beta = 1 gives AWR weights as
+    selective as HIQL's. "paper" is Eq. 9 literally, r in {0, 1}: TE in [0, 1] makes A^TI ~ 1e-2 and
+    exp(beta^d A^TI) ~ 1, i.e. TI degenerates into behaviour cloning of the next region entry
+    (measured on pointmaze-medium-navigate, cpu profile, 3 seeds: 6/10% success vs HIQL's 60%).
+    Eq. 8 writes an L2 norm; like the issue asks
     we use HIQL's machinery for V instead: IQL expectile loss (`te_expectile`) on the twin TE, the
     min of the twin target TE for the target and a Polyak target network (tau as HIQL).
   * beta^d of Eq. 10 is taken literally (ti_alpha ** d, so beta = 1 gives weight exp(A^TI)); the
@@ -93,6 +99,7 @@ class RDHRLConfig(hiql.HierarchicalConfig):
     ti_hidden_dims: tuple[int, ...] = (256, 256)
     ti_alpha: float = 1.0  # beta of Eq. 10 (weight exp(beta^d * A^TI))
     te_expectile: float = 0.7
+    te_reward: str = "negative"  # "negative": HIQL's -1 per step over the macro-step; "paper": Eq. 9's {0, 1}
     # ablations (Section 4.3, App. G.3)
     cross_trajectory: bool = True  # False = RD-HRL-CU
     ti_target: str = "regions"  # "regions" | "2H" (RD-HRL-TRE)
@@ -108,6 +115,8 @@ def validate(cfg: RDHRLConfig) -> None:
         raise HarnessError(f"cluster_features must be 'goal' or 'full', got {cfg.cluster_features!r}")
     if cfg.ti_target not in ("regions", "2H"):
         raise HarnessError(f"ti_target must be 'regions' or '2H', got {cfg.ti_target!r}")
+    if cfg.te_reward not in ("negative", "paper"):
+        raise HarnessError(f"te_reward must be 'negative' or 'paper', got {cfg.te_reward!r}")
     if cfg.ti_advantage not in ("te", "value"):
         raise HarnessError(f"ti_advantage must be 'te' or 'value', got {cfg.ti_advantage!r}")
     if cfg.ti_advantage == "value" and not cfg.train_value:
@@ -213,8 +222,9 @@ def te_batch(key: jax.Array, tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.
     t1: a uniform entry step with a next entry on its own trajectory tau; t2' = that next entry
     (tau enters z_{i+1} = c_{s_{t2'}} there, d = t2' - t1); s_{t2}: a uniform entry state of z_{i+1}
     from any trajectory (cross_trajectory) or s_{t2'} itself (RD-HRL-CU). r = 1 iff the goal index
-    lies in [t1, t2'] on tau (Eq. 9). `te_masks` is gamma^(d-1) (1 - r), so that HIQL's value_loss
-    target r + gamma * mask * TE^-(s_{t2}, g) is Eq. 8's r + gamma^d (1 - r) TE^-(s_{t2}, g).
+    lies in [t1, t2'] on tau (Eq. 9); the reward is `te_reward`'s (see the module docstring).
+    `te_masks` is gamma^(d-1) (1 - reached), so that HIQL's value_loss target
+    r + gamma * mask * TE^-(s_{t2}, g) is Eq. 8's r + gamma^d (1 - reached) TE^-(s_{t2}, g).
     """
     k_uniform, k_goal = jax.random.split(key)
     u_start, u_region = jax.random.uniform(k_uniform, (2, cfg.batch_size))
@@ -240,12 +250,22 @@ def te_batch(key: jax.Array, tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.
         "te_observations": obs[t1],
         "te_next_observations": obs[t2],
         "te_goals": obs[goal],
-        "te_rewards": reached,
+        "te_reached": reached,
+        "te_rewards": te_rewards(goal - t1, d, reached, cfg),
         "te_masks": jnp.power(cfg.discount, (d - 1).astype(jnp.float32)) * (1.0 - reached),
         "te_distance": d,
         "te_cross": (end[t2] != end[t1]).astype(jnp.float32),  # s_{t2} on another trajectory than t1
         "te_indices": t1, "te_next_entry": t2_own, "te_target_index": t2, "te_goal_index": goal,
     }
+
+
+def te_rewards(goal_offset: jax.Array, d: jax.Array, reached: jax.Array, cfg: RDHRLConfig) -> jax.Array:
+    """Macro-step reward: Eq. 9's indicator ("paper"), or HIQL's -1 per step summed over the k steps
+    until the goal (k = goal - t1 if reached, else d): -(1 - gamma^k) / (1 - gamma) ("negative")."""
+    if cfg.te_reward == "paper":
+        return reached
+    k = jnp.where(reached > 0, goal_offset, d).astype(jnp.float32)
+    return -(1.0 - jnp.power(cfg.discount, k)) / (1.0 - cfg.discount)
 
 
 def ti_batch(idx: jax.Array, tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.Array]:
@@ -352,7 +372,8 @@ def steps_to_goal(state: AgentState, obs: jax.Array, goal: jax.Array) -> jax.Arr
     cfg, nets = state.config, state_networks(state)
     if cfg.train_value:
         return steps_from_value(hiql.goal_values(nets.hier, state.params["value"], obs, goal), cfg.discount)
-    return steps_from_te(te_values(nets, state.params["te"], obs, goal), cfg.discount)
+    te = te_values(nets, state.params["te"], obs, goal)
+    return steps_from_te(te, cfg.discount) if cfg.te_reward == "paper" else steps_from_value(te, cfg.discount)
 
 
 def decision_target(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,

@@ -112,6 +112,22 @@ def manifest(cells: Sequence[Cell], budgets: dict[str, Budget], argv: Sequence[s
     }
 
 
+def check_resumable(store: ResultsStore, record: dict[str, Any]) -> None:
+    """A cell already in DIR must be resumed with the config and budget it started with."""
+    path = store.root / "manifest.json"
+    if not path.exists():
+        return
+    earlier = json.loads(path.read_text()).get("cells", {})
+    resumes = store.root / "manifest-resumes.jsonl"
+    for line in resumes.read_text().splitlines() if resumes.exists() else []:
+        earlier.update(json.loads(line).get("cells", {}))
+    for cell_id, entry in record["cells"].items():
+        before = earlier.get(cell_id)
+        if before is not None and json.loads(json.dumps(entry, default=str)) != before:
+            raise HarnessError(f"cell {cell_id} in {store.root} was started with another config or budget "
+                               f"(see its manifest.json); use a new --out to run the changed config")
+
+
 def _config_key(task: str, algo: str, config: Any) -> str:
     text = json.dumps({"task": task, "algo": algo, "config": asdict(config)}, sort_keys=True, default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
@@ -161,7 +177,9 @@ def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> i
 
     store = ResultsStore(opts.out)
     budgets = {c.cell_id: budget_for(c, opts.train_steps, opts.eval_every, opts.eval_episodes) for c in cells}
-    store.write_manifest(manifest(cells, budgets, argv))
+    record = manifest(cells, budgets, argv)
+    check_resumable(store, record)
+    store.write_manifest(record)
     todo = [c for c in cells if not store.is_done(c)]
     view = GridProgress(store, cells, quiet=opts.quiet)
     if not todo:

@@ -47,6 +47,13 @@ def test_smoke_grid_writes_every_row(smoke_grid: Path) -> None:
     assert len(manifest["cells"]) == 8 and "config" in next(iter(manifest["cells"].values()))
 
 
+def test_resume_with_a_changed_budget_is_refused(smoke_grid: Path) -> None:
+    args = [a if a != "200" else "300" for a in SMOKE]  # --steps 300: same cells, another budget
+    proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(smoke_grid), *args)
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and "was started with another config or budget" in lines[0]
+
+
 def test_same_command_twice_gives_same_scores(smoke_grid: Path, tmp_path: Path) -> None:
     out = tmp_path / "again"
     proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE)

@@ -119,12 +119,19 @@ def test_te_pairs_follow_eq_8_and_9() -> None:
     np.testing.assert_array_equal(b["te_goals"][:, 0], g)
     # Eq. 9 by hand for t1 = 0 (t2' = 3): goals 0..3 are reached on [t1, t2'], 4.. and other episodes not
     at0 = t1 == 0
-    np.testing.assert_array_equal(b["te_rewards"][at0], (g[at0] <= 3).astype(np.float32))
-    assert {0.0, 1.0} <= set(b["te_rewards"][at0].tolist())
-    np.testing.assert_array_equal(b["te_rewards"], ((g >= t1) & (g <= t2p)).astype(np.float32))
-    # HIQL's value_loss multiplies masks by gamma: gamma * mask = gamma^d (1 - r)
+    reached = b["te_reached"]
+    np.testing.assert_array_equal(reached[at0], (g[at0] <= 3).astype(np.float32))
+    assert {0.0, 1.0} <= set(reached[at0].tolist())
+    np.testing.assert_array_equal(reached, ((g >= t1) & (g <= t2p)).astype(np.float32))
+    # HIQL's value_loss multiplies masks by gamma: gamma * mask = gamma^d (1 - reached)
     np.testing.assert_allclose(cfg.discount * b["te_masks"],
-                               cfg.discount ** b["te_distance"] * (1 - b["te_rewards"]), rtol=1e-5)
+                               cfg.discount ** b["te_distance"] * (1 - reached), rtol=1e-5)
+    # te_reward="negative": -1 per step until the goal (k = g - t1) or over the whole macro-step (k = d)
+    k = np.where(reached > 0, g - t1, b["te_distance"])
+    np.testing.assert_allclose(b["te_rewards"], -(1 - cfg.discount**k) / (1 - cfg.discount), rtol=1e-5)
+    paper = jax.tree.map(np.asarray, sample(jax.random.PRNGKey(0), toy_tables(), config("rdhrl", batch_size=2048,
+                                                                                           te_reward="paper")))
+    np.testing.assert_array_equal(paper["te_rewards"], paper["te_reached"])  # Eq. 9 literally
     cross = EPISODE[t2] != EPISODE[t1]
     np.testing.assert_array_equal(b["te_cross"], cross.astype(np.float32))
     assert 0.3 < cross.mean() < 0.7  # 2 entries per region, one on another trajectory
