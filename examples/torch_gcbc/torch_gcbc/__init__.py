@@ -38,7 +38,7 @@ def init(key: Any, spec: Spec, config: TorchGCBCConfig) -> dict[str, Any]:
 
 def update(state: dict[str, Any], batch: dict[str, np.ndarray]) -> tuple[dict[str, Any], dict[str, float]]:
     inputs = torch.as_tensor(np.concatenate([batch["observations"], batch["actor_goals"]], -1))
-    loss = ((state["model"](inputs) - torch.as_tensor(batch["actions"])) ** 2).sum(-1).mean()
+    loss = ((state["model"](inputs) - torch.tensor(batch["actions"])) ** 2).sum(-1).mean()
     state["opt"].zero_grad()
     loss.backward()
     state["opt"].step()
