@@ -138,7 +138,8 @@ def load_results(dirs: Iterable[Path]) -> pd.DataFrame:
     rows = []
     for d in map(Path, dirs):
         if not (d / "rows").exists() and not (d / "manifest.json").exists():
-            raise HarnessError(f"{d} is not a run directory (no manifest.json or rows/); pass a --out dir of harness run")
+            raise HarnessError(f"{d} is not a run directory (no manifest.json or rows/); pass a `harness run` "
+                               "--out directory")
         rows.extend(_read_rows(d))
     frame = pd.DataFrame(rows)
     if frame.empty:

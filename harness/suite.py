@@ -79,6 +79,16 @@ class Suite(Protocol):
         """Per-task hyper-parameter overrides the papers use (e.g. HIQL waysteps 50 on ultra)."""
 
 
+def paper_scale_profiles(cpu_eval_episodes: int = 10) -> dict[str, Profile]:
+    """Budgets of the suites whose data come from the papers: `paper` = 1M updates, evaluated every
+    100k with 50 episodes per task (HIQL / RD-HRL); `cpu` = 100k updates; `smoke` for tests."""
+    return {
+        "paper": Profile("paper", train_steps=1_000_000, eval_every=100_000, eval_episodes=50),
+        "cpu": Profile("cpu", train_steps=100_000, eval_every=25_000, eval_episodes=cpu_eval_episodes),
+        "smoke": Profile("smoke", train_steps=200, eval_every=100, eval_episodes=1),
+    }
+
+
 def default_score(progress: np.ndarray) -> float:
     """Success rate (or mean completed fraction) x 100."""
     return float(np.mean(progress) * 100.0)

@@ -57,7 +57,7 @@ import numpy as np
 from harness.data.dataset import GoalDataset
 from harness.errors import DatasetError, HarnessError
 from harness.paths import atomic_path, data_dir
-from harness.suite import EvalTask, Profile, default_score
+from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
 
 MAZES = ("medium", "large", "ultra")
 KINDS = ("diverse", "play")
@@ -360,11 +360,7 @@ class AntMazeSuite:
 
     @property
     def profiles(self) -> dict[str, Profile]:
-        return {
-            "paper": Profile("paper", train_steps=1_000_000, eval_every=100_000, eval_episodes=50),
-            "cpu": Profile("cpu", train_steps=100_000, eval_every=25_000, eval_episodes=10),
-            "smoke": Profile("smoke", train_steps=200, eval_every=100, eval_episodes=1),
-        }
+        return paper_scale_profiles()
 
     def _hint(self, task: str) -> str:
         return f"run `harness data fetch {task}` where there is network"

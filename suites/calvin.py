@@ -41,7 +41,7 @@ import numpy as np
 from harness.data.dataset import GoalDataset
 from harness.errors import DatasetError, HarnessError
 from harness.paths import data_dir
-from harness.suite import EvalTask, Profile, default_score
+from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
 
 TASKS = ("calvin",)
 OBS_DIM = 21
@@ -264,11 +264,7 @@ class CalvinSuite:
 
     @property
     def profiles(self) -> dict[str, Profile]:
-        return {
-            "paper": Profile("paper", train_steps=1_000_000, eval_every=100_000, eval_episodes=50),
-            "cpu": Profile("cpu", train_steps=100_000, eval_every=25_000, eval_episodes=10),
-            "smoke": Profile("smoke", train_steps=200, eval_every=100, eval_episodes=1),
-        }
+        return paper_scale_profiles()
 
     def _missing(self) -> DatasetError:
         gz, npz = pickle_path(), npz_path()

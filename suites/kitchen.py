@@ -24,7 +24,7 @@ import numpy as np
 
 from harness.data.dataset import GoalDataset
 from harness.errors import DatasetError, HarnessError
-from harness.suite import EvalTask, Profile, default_score
+from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
 
 KINDS = ("partial", "mixed", "complete")
 TASKS = tuple(f"kitchen-{k}" for k in KINDS)
@@ -106,11 +106,7 @@ class KitchenSuite:
 
     @property
     def profiles(self) -> dict[str, Profile]:
-        return {
-            "paper": Profile("paper", train_steps=1_000_000, eval_every=100_000, eval_episodes=50),
-            "cpu": Profile("cpu", train_steps=100_000, eval_every=25_000, eval_episodes=10),
-            "smoke": Profile("smoke", train_steps=200, eval_every=100, eval_episodes=1),
-        }
+        return paper_scale_profiles()
 
     def dataset(self, task: str, profile: str) -> GoalDataset:
         from harness.data.loaders import load_minari
