@@ -319,12 +319,15 @@ LEARN_STEPS = 2000
 LEARN_OVERRIDES = {"waysteps": 10, "n_clusters": 20}  # smoke nets; the maze is small, so are H and N
 
 
-def test_rdhrl_learns_pointmaze(medium_navigate: GoalDataset) -> None:
-    """A short RD-HRL run on generated medium-maze data beats the untrained policy on the real env."""
+@pytest.mark.parametrize("data, margin", [("medium_navigate", 20.0), ("medium_stitch", 10.0)])
+def test_rdhrl_learns_pointmaze(data: str, margin: float, request: pytest.FixtureRequest) -> None:
+    """A short RD-HRL run on generated medium-maze data (navigate, and stitch: 50-step episodes that
+    must be stitched) beats the untrained policy on the real env (measured here: 0 -> 55 % and
+    0 -> 20 %)."""
     from harness.evaluate import Evaluator
     from harness.train import make_policy
 
-    ds = medium_navigate
+    ds = request.getfixturevalue(data)
     algo = get_algorithm("rdhrl")
     cfg = algo.config("smoke", LEARN_OVERRIDES)
     prep = algo.prepare(ds, cfg)
@@ -335,6 +338,6 @@ def test_rdhrl_learns_pointmaze(medium_navigate: GoalDataset) -> None:
     state, key, metrics = trainer.run(state, key, 0, LEARN_STEPS)
     evaluate.count = 0  # the same episodes as before training
     after = evaluate(make_policy(algo, state)).score
-    print(f"rdhrl on medium-navigate (mid-range goals): {before:.0f}% -> {after:.0f}% after {LEARN_STEPS} steps")
-    assert after >= before + 20.0, f"success {before:.0f}% -> {after:.0f}%"
+    print(f"rdhrl on {data} (mid-range goals): {before:.0f}% -> {after:.0f}% after {LEARN_STEPS} steps")
+    assert after >= before + margin, f"success {before:.0f}% -> {after:.0f}%"
     assert metrics["ti_mse"] < 5.0  # TI predicts the next region entry (obs are xy, cells 4 units wide)
