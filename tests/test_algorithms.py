@@ -12,31 +12,15 @@ from harness.data.samplers import device_tables
 from harness.evaluate import Evaluator
 from harness.plugin import Spec
 from harness.registry import algorithms, get_algorithm
-from harness.suite import EvalTask
 from harness.train import Diverged, Trainer, init_state, make_policy
-from suites.pointmaze import SUITE
+from tests.fixed_goals import FixedGoals
 
 BASELINES = ["gcbc", "gciql", "hiql", "hgcbc"]
 LEARNING_STEPS = 3000
 
 
-class NearGoals:
-    """The pointmaze suite with three short evaluation tasks (goals 2 cells away, 150 steps)."""
-
-    name = "pointmaze-near"
-    PAIRS = [((1, 1), (2, 2)), ((4, 4), (3, 3)), ((2, 5), (1, 6))]
-
-    def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:
-        return tuple(EvalTask(f"near{i}", {"task_info": {"init_ij": a, "goal_ij": b}})
-                     for i, (a, b) in enumerate(self.PAIRS))
-
-    def make_env(self, task: str):  # noqa: ANN201
-        env = SUITE.make_env(task)
-        env.max_episode_steps = 150
-        return env
-
-    def score(self, progress: np.ndarray) -> float:
-        return SUITE.score(progress)
+# goals 2 cells away, 150 steps
+NEAR_GOALS = FixedGoals([((1, 1), (2, 2)), ((4, 4), (3, 3)), ((2, 5), (1, 6))], max_steps=150)
 
 
 def _imitation_loss(metrics: dict[str, float]) -> float:
@@ -55,7 +39,7 @@ def test_baseline_learns_a_generated_task(name: str, medium_navigate) -> None:  
     config = _learning_config(algo)
     tables = device_tables(medium_navigate)
     state, key = init_state(algo, Spec(medium_navigate.obs_dim, 2), config, seed=0)
-    evaluate = Evaluator(NearGoals(), "pointmaze-medium-navigate", episodes_per_task=4, cell_seed=0)
+    evaluate = Evaluator(NEAR_GOALS, "pointmaze-medium-navigate", episodes_per_task=4, cell_seed=0)
     before = evaluate(make_policy(algo, state)).score
     trainer = Trainer(algo, config, tables, chunk=LEARNING_STEPS // 10 if algo.jax else 1)
     losses = []

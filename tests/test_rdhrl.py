@@ -18,6 +18,7 @@ from harness.errors import HarnessError
 from harness.plugin import Spec
 from harness.registry import get_algorithm
 from harness.train import Trainer, init_state
+from tests.fixed_goals import FixedGoals
 
 VARIANTS = ("rdhrl", "rdhrl-tre", "rdhrl-hp", "rdhrl-te", "rdhrl-cu", "rdhrl-ti", "rdhgcbc")
 
@@ -292,27 +293,9 @@ def test_trains_under_the_trainer(name: str, smoke_data) -> None:
 # ---------------------------------------------------------------- learning
 
 
-class MidGoals:
-    """The real pointmaze env (SUITE.make_env) on medium-maze tasks 1-6 BFS cells apart, 400 steps."""
-
-    name = "pointmaze-mid"
-    PAIRS = [((1, 1), (4, 4)), ((6, 6), (3, 3)), ((1, 6), (4, 5)), ((5, 3), (4, 2)), ((6, 1), (2, 4))]
-
-    def eval_tasks(self, task: str) -> tuple:
-        from harness.suite import EvalTask
-
-        return tuple(EvalTask(f"mid{i}", {"task_info": {"init_ij": a, "goal_ij": b}})
-                     for i, (a, b) in enumerate(self.PAIRS))
-
-    def make_env(self, task: str):  # noqa: ANN201
-        from suites.pointmaze import SUITE
-
-        env = SUITE.make_env(task)
-        env.max_episode_steps = 400
-        return env
-
-    def score(self, progress: np.ndarray) -> float:
-        return float(np.mean(progress) * 100.0)
+# the real env on medium-maze tasks 1-6 BFS cells apart, 400 steps
+MID_GOALS = FixedGoals([((1, 1), (4, 4)), ((6, 6), (3, 3)), ((1, 6), (4, 5)), ((5, 3), (4, 2)), ((6, 1), (2, 4))],
+                       max_steps=400)
 
 
 LEARN_STEPS = 2000
@@ -332,7 +315,7 @@ def test_rdhrl_learns_pointmaze(data: str, margin: float, request: pytest.Fixtur
     cfg = algo.config("smoke", LEARN_OVERRIDES)
     prep = algo.prepare(ds, cfg)
     state, key = init_state(algo, Spec(ds.obs_dim, ds.action_dim, prep.info), cfg, 0)
-    evaluate = Evaluator(MidGoals(), "pointmaze-medium-navigate", episodes_per_task=4, cell_seed=0)
+    evaluate = Evaluator(MID_GOALS, "pointmaze-medium-navigate", episodes_per_task=4, cell_seed=0)
     before = evaluate(make_policy(algo, state)).score
     trainer = Trainer(algo, cfg, device_tables(ds, dict(prep.tables)), chunk=LEARN_STEPS // 4)
     state, key, metrics = trainer.run(state, key, 0, LEARN_STEPS)

@@ -1,0 +1,26 @@
+"""A view of the pointmaze suite with hand-picked (start cell, goal cell) evaluation tasks, for tests
+that need goals a short training run can reach. Envs are the suite's real MuJoCo envs."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from harness.suite import EvalTask
+from suites.pointmaze import SUITE
+
+
+class FixedGoals:
+    def __init__(self, pairs: list[tuple[tuple[int, int], tuple[int, int]]], max_steps: int) -> None:
+        self.pairs, self.max_steps = pairs, max_steps
+
+    def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:
+        return tuple(EvalTask(f"pair{i}", {"task_info": {"init_ij": a, "goal_ij": b}})
+                     for i, (a, b) in enumerate(self.pairs))
+
+    def make_env(self, task: str):  # noqa: ANN201
+        env = SUITE.make_env(task)
+        env.max_episode_steps = self.max_steps
+        return env
+
+    def score(self, progress: np.ndarray) -> float:
+        return SUITE.score(progress)
