@@ -262,7 +262,8 @@ def plot_regions(
     also `path` itself when it ends with .pdf; returns the written paths.
     """
     from matplotlib.figure import Figure  # Agg canvas, no pyplot global state
-    from matplotlib.patches import Rectangle
+
+    from harness.data.views import draw_maze_walls
 
     xy = np.asarray(xy)
     labels = np.asarray(labels)
@@ -275,9 +276,7 @@ def plot_regions(
     fig = Figure(figsize=(8, 8))
     ax = fig.add_subplot()
     if maze_map is not None:
-        for i, j in zip(*np.nonzero(np.asarray(maze_map) == 1)):
-            corner = (j * maze_unit - offset - maze_unit / 2, i * maze_unit - offset - maze_unit / 2)
-            ax.add_patch(Rectangle(corner, maze_unit, maze_unit, facecolor="0.6", edgecolor="none"))
+        draw_maze_walls(ax, maze_map, maze_unit, offset)
     colours = labels[shown] % 20
     other, region = shown[~in_region], shown[in_region]
     ax.scatter(

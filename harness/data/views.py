@@ -26,16 +26,13 @@ def describe(dataset: GoalDataset) -> str:
     return "\n".join(lines)
 
 
-def _draw_walls(ax: object, dataset: GoalDataset) -> None:
+def draw_maze_walls(ax: object, maze_map: object, unit: float = 4.0, offset: float = 4.0) -> None:
+    """Grey squares for the wall cells (maze_map == 1); cell (i, j) is centred at (j*unit - offset, i*unit - offset)."""
     from matplotlib.patches import Rectangle
 
-    maze = dataset.meta.get("maze_map")
-    if maze is None:
-        return
-    unit, offset = dataset.meta.get("maze_unit", 4.0), dataset.meta.get("maze_offset", 4.0)
-    for i, j in zip(*np.nonzero(np.asarray(maze) == 1)):
+    for i, j in zip(*np.nonzero(np.asarray(maze_map) == 1)):
         ax.add_patch(Rectangle((j * unit - offset - unit / 2, i * unit - offset - unit / 2), unit, unit,
-                               facecolor="0.55", edgecolor="none"))
+                               facecolor="0.6", edgecolor="none"))
 
 
 def plot_dataset(dataset: GoalDataset, out: Path, max_episodes: int = 200, seed: int = 0) -> Path:
@@ -47,7 +44,9 @@ def plot_dataset(dataset: GoalDataset, out: Path, max_episodes: int = 200, seed:
 
     fig = Figure(figsize=(7, 6))
     ax = fig.add_subplot()
-    _draw_walls(ax, dataset)
+    if dataset.meta.get("maze_map") is not None:
+        draw_maze_walls(ax, dataset.meta["maze_map"], dataset.meta.get("maze_unit", 4.0),
+                        dataset.meta.get("maze_offset", 4.0))
     xy = dataset.goals(dataset.observations)[:, :2]
     starts = dataset.start_index
     ends = np.flatnonzero(dataset.episode_ends)
