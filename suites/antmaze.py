@@ -58,10 +58,18 @@ from harness.data.dataset import GoalDataset
 from harness.errors import DatasetError, HarnessError
 from harness.paths import atomic_path, data_dir
 from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
+from suites.settings import SettingsTable, resolve_settings
 
 MAZES = ("medium", "large", "ultra")
 KINDS = ("diverse", "play")
 TASKS = tuple(f"antmaze-{m}-{k}" for m in MAZES for k in KINDS)
+# Per-(task, family) settings (suites/settings.py). antmaze-ultra: HIQL's published H = 50 for the
+# whole hierarchical family (RD-HRL's Table 4: "other hyperparameters consistent with HIQL", so its
+# pi^h uses HIQL's H), and GC-IQL's ultra settings from HIQL's README.
+ALGO_SETTINGS: SettingsTable = (
+    ("antmaze-ultra-*", "hierarchical", {"waysteps": 50}),
+    ("antmaze-ultra-*", "gciql", {"discount": 0.995, "expectile": 0.7, "alpha": 1.0}),
+)
 
 SCALING = 4.0
 SUCCESS_RADIUS = 0.5  # D4RL: reward 1 iff ||xy - goal|| <= 0.5
@@ -411,10 +419,9 @@ class AntMazeSuite:
         return default_score(progress)
 
     def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
-        maze, _ = parse_task(task)
-        if maze != "ultra":
-            return {}
-        return {"hiql": {"waysteps": 50}, "gciql": {"discount": 0.995, "expectile": 0.7, "alpha": 1.0}}.get(algo, {})
+        """The rows of ALGO_SETTINGS that match `task` and `algo`'s family."""
+        parse_task(task)
+        return resolve_settings(ALGO_SETTINGS, task, algo)
 
 
 SUITE = AntMazeSuite()

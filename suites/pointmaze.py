@@ -28,6 +28,7 @@ from harness.data.maze_oracle import MazeOracle, vertex_cells
 from harness.errors import HarnessError
 from harness.paths import data_dir
 from harness.suite import EvalTask, Profile, default_score
+from suites.settings import SettingsTable, resolve_settings
 
 MAZES = ("medium", "large", "giant", "ultra")
 DATASET_TYPES = ("navigate", "stitch")
@@ -42,14 +43,28 @@ ULTRA_EVAL_TASKS = (((1, 1), (10, 14)), ((10, 14), (1, 1)), ((1, 14), (10, 2)), 
 NUM_EVAL_TASKS = 5
 EPISODE_LIMIT = {"medium": 1000, "large": 1000, "giant": 1000, "ultra": 2000}
 
-# RD-HRL's TRE on point mazes. OGBench's point-maze data walk every corridor in both directions, so
-# a corridor cluster already has 3 successor clusters (itself and both neighbours) and the paper's
-# FDI > 0 rule (FDI*N+2 >= 3, tuned on antmaze-ultra with N = 60) marks nearly every cluster a
-# transition region (57 of 60 on medium). Requiring 4 successors keeps the junctions, where
-# trajectories meet and part (`harness data regions pointmaze-medium-navigate --n-clusters 20
-# --min-future-clusters 4` shows them); N scales with the maze's free cells (medium 26 -> 20).
-# These are suite defaults, overridable and sweepable with --set rdhrl.n_clusters=... .
+# Per-(task, family) settings (suites/settings.py), applied in order.
+# 1. OGBench's published HIQL settings for exactly these datasets (OGBench hyperparameters table,
+#    pointmaze rows): AWR temperatures 3 / 3; high-level goals from the own trajectory only on
+#    navigate, half random / half trajectory on stitch; discount 0.995 on giant. They are used for
+#    the whole hierarchical family so HIQL, HGCBC, RD-HRL and its variants share one baseline
+#    (temperatures only where there is a value: HGCBC / RD-HGCBC are behaviour cloning).
+# 2. RD-HRL's TRE on point mazes. OGBench's point-maze data walk every corridor in both directions,
+#    so a corridor cluster already has 3 successor clusters (itself and both neighbours) and the
+#    paper's FDI > 0 rule (FDI*N+2 >= 3, tuned on antmaze-ultra with N = 60) marks nearly every
+#    cluster a transition region (57 of 60 on medium). Requiring 4 successors keeps the junctions,
+#    where trajectories meet and part (`harness data regions pointmaze-medium-navigate` draws the
+#    regions training uses); N scales with the maze's free cells (medium 26 -> 20).
+# All are overridable and sweepable with --set.
 RDHRL_MAZE_TRE = {"medium": 20, "large": 35, "giant": 66, "ultra": 68}
+ALGO_SETTINGS: SettingsTable = (
+    ("pointmaze-*", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
+    ("pointmaze-*-navigate", "hierarchical", {"high_p_randomgoal": 0.0}),
+    ("pointmaze-*-stitch", "hierarchical", {"high_p_randomgoal": 0.5}),
+    ("pointmaze-giant-*", "hierarchical", {"discount": 0.995}),
+    *((f"pointmaze-{maze}-*", "rdhrl", {"n_clusters": n, "min_future_clusters": 4})
+      for maze, n in RDHRL_MAZE_TRE.items()),
+)
 
 # Dataset sizes (episodes, steps per episode) per profile. `paper` = OGBench's published sizes;
 # `cpu` keeps them (each is ~1M steps and generates in about a minute on 2 cores); `smoke` is tiny.
@@ -283,11 +298,9 @@ class PointMazeSuite:
         return default_score(progress)
 
     def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
-        """RD-HRL family on point mazes: fewer clusters and FDI*N+2 >= 4 (see RDHRL_MAZE_TRE)."""
-        if algo.startswith("rdh"):
-            maze, _ = parse_task(task)
-            return {"n_clusters": RDHRL_MAZE_TRE[maze], "min_future_clusters": 4}
-        return {}
+        """The rows of ALGO_SETTINGS that match `task` and `algo`'s family."""
+        parse_task(task)
+        return resolve_settings(ALGO_SETTINGS, task, algo)
 
 
 SUITE = PointMazeSuite()
