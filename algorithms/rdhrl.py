@@ -54,6 +54,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from functools import cache
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -65,17 +66,22 @@ from algorithms.common.networks import (
     GaussianHead,
     GoalValue,
     apply_gradients,
+    AWR_WEIGHT_CLIP,
     awr_weights,
     gaussian_log_prob,
     gaussian_sample,
     new_state,
 )
 from algorithms.common.transition_regions import (
+    Skeleton,
     build_region_index,
     choose_n_clusters,
     cluster_states,
     extract_skeletons,
+    far_region_entries,
     future_diversity_index,
+    plot_regions,
+    region_medoids,
     transition_region_mask,
 )
 from harness.data.dataset import GoalDataset
@@ -84,6 +90,9 @@ from harness.errors import HarnessError
 from harness.plugin import Algorithm, Prepared, Spec
 
 TI_TEMPERATURE_CAP = 1e4  # cap on beta^d (Eq. 10) so beta > 1 and long d cannot overflow to inf
+TI_TARGETS = ("next-entry", "region-h", "2H")
+TI_HEADS = ("absolute", "residual", "categorical")
+TI_WEIGHTINGS = ("beta-d", "per-step")
 
 
 @dataclass(frozen=True)
@@ -97,24 +106,33 @@ class RDHRLConfig(hiql.HierarchicalConfig):
     # TE (Eq. 8-9) and TI (Eq. 10)
     te_hidden_dims: tuple[int, ...] = (512, 512, 512)
     ti_hidden_dims: tuple[int, ...] = (256, 256)
-    ti_alpha: float = 1.0  # beta of Eq. 10 (weight exp(beta^d * A^TI))
+    ti_alpha: float = 10.0  # beta of Eq. 10 ("beta-d": exp(beta^d A^TI)); "per-step": exp(ti_alpha * A^TI / d)
+    ti_weighting: str = "per-step"  # "beta-d" (Eq. 10 literally) | "per-step" (A^TI normalised by d)
+    ti_head: str = "residual"  # "absolute" (Gaussian over s_z) | "residual" (s + Delta) | "categorical"
+    ti_goal_clip: bool = True  # g itself is the TI target when the own trajectory reaches g before s_z
     te_expectile: float = 0.7
     te_reward: str = "negative"  # "negative": HIQL's -1 per step over the macro-step; "paper": Eq. 9's {0, 1}
     # ablations (Section 4.3, App. G.3)
     cross_trajectory: bool = True  # False = RD-HRL-CU
-    ti_target: str = "regions"  # "regions" | "2H" (RD-HRL-TRE)
+    ti_target: str = "region-h"  # "next-entry" (Eq. 10 literally) | "region-h" | "2H" (RD-HRL-TRE)
     use_high_policy: bool = True  # False = RD-HRL-HP
     ti_advantage: str = "te"  # "te" | "value" (RD-HRL-TE)
     use_ti: bool = True  # False = RD-HRL-TI
     # acting (the paper is silent; see the module docstring)
-    direct_goal_steps: int | None = None  # None = 2 * waysteps; 0 = never
+    ti_hold_steps: int | None = None  # keep g^TI up to this many steps; None = H; 0 = re-plan every step
+    ti_reached_steps: float = 5.0  # with ti_hold_steps > 0: re-plan once V says g^TI is this near
+    direct_goal_steps: int | None = 0  # g replaces g^TI when V says g is this near; None = 2H; 0 = never
 
 
 def validate(cfg: RDHRLConfig) -> None:
     if cfg.cluster_features not in ("goal", "full"):
         raise HarnessError(f"cluster_features must be 'goal' or 'full', got {cfg.cluster_features!r}")
-    if cfg.ti_target not in ("regions", "2H"):
-        raise HarnessError(f"ti_target must be 'regions' or '2H', got {cfg.ti_target!r}")
+    for name, value, valid in (("ti_target", cfg.ti_target, TI_TARGETS), ("ti_head", cfg.ti_head, TI_HEADS),
+                               ("ti_weighting", cfg.ti_weighting, TI_WEIGHTINGS)):
+        if value not in valid:
+            raise HarnessError(f"{name} must be one of {', '.join(valid)}; got {value!r}")
+    if cfg.ti_head == "categorical" and cfg.ti_target == "2H":
+        raise HarnessError("ti_head='categorical' chooses among regions; ti_target='2H' is not one (use 'residual')")
     if cfg.te_reward not in ("negative", "paper"):
         raise HarnessError(f"te_reward must be 'negative' or 'paper', got {cfg.te_reward!r}")
     if cfg.ti_advantage not in ("te", "value"):
@@ -136,9 +154,9 @@ def profiles(paper: RDHRLConfig) -> dict[str, RDHRLConfig]:
 # ---------------------------------------------------------------- TRE (offline, Eq. 5-6)
 
 
-def tre_tables(labels: np.ndarray, episode_ends: np.ndarray, n_clusters: int,
-               min_future_clusters: int) -> tuple[dict[str, np.ndarray], dict]:
-    """From cluster ids c_{s_t}: FDI (Eq. 6), Z, skeletons and the region index, as sampling tables."""
+def tre_tables(labels: np.ndarray, episode_ends: np.ndarray, n_clusters: int, min_future_clusters: int,
+               waysteps: int) -> tuple[dict[str, np.ndarray], dict, Skeleton]:
+    """From cluster ids c_{s_t}: FDI (Eq. 6), Z, skeletons, the region index and the TI targets."""
     fdi = future_diversity_index(labels, episode_ends, n_clusters)
     mask = transition_region_mask(fdi, n_clusters, min_future_clusters)
     if not mask.any():
@@ -150,21 +168,29 @@ def tre_tables(labels: np.ndarray, episode_ends: np.ndarray, n_clusters: int,
         raise HarnessError(f"no trajectory enters two transition regions (N={n_clusters}, min_future_clusters="
                            f"{min_future_clusters}); change n_clusters or lower min_future_clusters")
     index = build_region_index(labels, skeleton, n_clusters)
+    far_index, far_valid = far_region_entries(skeleton, episode_ends, waysteps)
+    regions = np.flatnonzero(mask)
+    region_class = np.full(n_clusters, -1, np.int32)
+    region_class[regions] = np.arange(len(regions), dtype=np.int32)
     tables = {
         "labels": np.asarray(labels, np.int32),
         "next_entry_index": skeleton.next_entry_index,
         "has_next_entry": skeleton.has_next_entry,
+        "far_entry_index": far_index,  # first entry of another region >= H steps ahead (region-h)
+        "far_entry_valid": far_valid,
+        "region_class": region_class,  # cluster id -> index into Z (categorical TI), -1 outside Z
         "te_start_index": te_start.astype(np.int32),  # entry steps t1 with a next entry on their trajectory
         "region_entry_ptr": index.region_entry_ptr,
         "region_entry_idx": index.region_entry_idx,
     }
     info = {"n_clusters": int(n_clusters), "n_regions": int(mask.sum()), "n_entries": len(skeleton.entry_index),
-            "n_te_starts": len(te_start), "regions": np.flatnonzero(mask).tolist()}
-    return tables, info
+            "n_te_starts": len(te_start), "regions": regions.tolist()}
+    return tables, info, skeleton
 
 
 def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
-    """TRE: features -> K-Means (Eq. 5, N fixed or by App. C) -> FDI (Eq. 6) -> Z -> skeletons."""
+    """TRE: features -> K-Means (Eq. 5, N fixed or by App. C) -> FDI (Eq. 6) -> Z -> skeletons,
+    plus each region's representative entry state (the categorical TI's g^TI for that region)."""
     validate(config)
     obs = dataset.observations
     features = dataset.goals(obs) if config.cluster_features == "goal" else obs
@@ -174,8 +200,46 @@ def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
         n, wcss = choose_n_clusters(features, config.n_clusters_candidates, config.tre_seed)
         auto = {"n_clusters_candidates": list(config.n_clusters_candidates), "wcss": wcss.tolist()}
     clustering = cluster_states(features, n, config.tre_seed)
-    tables, info = tre_tables(clustering.labels, dataset.episode_ends, n, config.min_future_clusters)
-    return Prepared(tables=tables, info={**info, **auto})
+    tables, info, skeleton = tre_tables(clustering.labels, dataset.episode_ends, n, config.min_future_clusters,
+                                        config.waysteps)
+    medoids = region_medoids(features, skeleton, np.asarray(info["regions"]))
+    goal_dims = list(dataset.goal_dims) if dataset.goal_dims is not None else list(range(dataset.obs_dim))
+    info = {**info, **auto, "region_states": obs[medoids].astype(np.float32), "goal_dims": goal_dims,
+            "cluster_centers": clustering.centers.astype(np.float32), "region_class": tables["region_class"],
+            "fdi": future_diversity_index(clustering.labels, dataset.episode_ends, n).tolist()}
+    return Prepared(tables=tables, info=info)
+
+
+def report_prepared(dataset: GoalDataset, prepared: Prepared, config: RDHRLConfig, out: Path) -> str:
+    """Paper Fig. 4 for exactly the regions training uses (clusters, Z, region representatives),
+    written to `out`, and describe_prepared's summary."""
+    info = prepared.info
+    mask = np.zeros(info["n_clusters"], bool)
+    mask[info["regions"]] = True
+    features = dataset.goals(dataset.observations)
+    meta = dataset.meta
+    written = plot_regions(features[:, :2], np.asarray(prepared.tables["labels"]), mask, meta.get("maze_map"), out,
+                           meta.get("maze_unit", 4.0), meta.get("maze_offset", 4.0),
+                           representatives=np.asarray(info["region_states"])[:, info["goal_dims"][:2]])
+    return describe_prepared(prepared, config) + "\n" + "\n".join(f"wrote {p}" for p in written)
+
+
+def describe_prepared(prepared: Prepared, config: RDHRLConfig) -> str:
+    """One paragraph on TRE's output: N, |Z|, the FDI histogram, entries and TI target coverage."""
+    info, tables = prepared.info, prepared.tables
+    n = info["n_clusters"]
+    counts = np.rint(np.asarray(info["fdi"]) * n + 2).astype(int)
+    hist = ", ".join(f"{k}: {v}" for k, v in zip(*np.unique(counts, return_counts=True)))
+    lines = [f"N = {n} clusters, |Z| = {info['n_regions']} transition regions "
+             f"(FDI*N+2 >= {config.min_future_clusters})",
+             f"future clusters per cluster (FDI*N+2): {hist}",
+             f"{info['n_entries']} region entries, {info['n_te_starts']} TE start states",
+             f"steps with a next entry: {np.mean(tables['has_next_entry']):.1%}; with an entry of another region "
+             f">= H={config.waysteps} steps ahead: {np.mean(tables['far_entry_valid']):.1%}"]
+    if "wcss" in info:
+        lines.insert(0, "WCSS curve: " + ", ".join(f"N={c}: {w:.4g}" for c, w in
+                                                   zip(info["n_clusters_candidates"], info["wcss"])))
+    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------- networks
@@ -185,32 +249,39 @@ def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
 class RDNets:
     hier: hiql.HierarchicalNets  # V, pi^h, pi^l exactly as HIQL / HGCBC
     te: GoalValue  # twin TE(s, g) on [s, g]
-    ti: GaussianHead | None  # TI(g^TI | s, g), mean over the observation
+    ti: GaussianHead | None  # TI(g^TI | s, g): a mean over the observation, or logits over Z + {g}
 
 
 @cache
-def networks(cfg: RDHRLConfig, obs_dim: int, action_dim: int) -> RDNets:
+def networks(cfg: RDHRLConfig, obs_dim: int, action_dim: int, n_regions: int) -> RDNets:
+    ti_out = n_regions + 1 if cfg.ti_head == "categorical" else obs_dim
     return RDNets(
         hier=hiql.networks(cfg, obs_dim, action_dim),
         te=GoalValue(cfg.te_hidden_dims, ensemble=2, layer_norm=cfg.layer_norm, rep_dim=None),
-        ti=GaussianHead(cfg.ti_hidden_dims, obs_dim) if cfg.use_ti else None,
+        ti=GaussianHead(cfg.ti_hidden_dims, ti_out) if cfg.use_ti else None,
     )
 
 
 def state_networks(state: AgentState) -> RDNets:
-    return networks(state.config, state.obs_dim, state.action_dim)
+    return networks(state.config, state.obs_dim, state.action_dim, state.constants["region_states"].shape[0])
 
 
 def init(key: jax.Array, spec: Spec, config: RDHRLConfig) -> AgentState:
     validate(config)
-    nets = networks(config, spec.obs_dim, spec.action_dim)
+    region_states = jnp.asarray(spec.prepared.get("region_states", np.zeros((0, spec.obs_dim))), jnp.float32)
+    goal_dims = jnp.asarray(spec.prepared.get("goal_dims", range(spec.obs_dim)), jnp.int32)
+    nets = networks(config, spec.obs_dim, spec.action_dim, region_states.shape[0])
     k_hier, k_te, k_ti = jax.random.split(key, 3)
     params = hiql.init_params(k_hier, nets.hier, spec.obs_dim, spec.action_dim, config)
     obs = jnp.zeros((1, spec.obs_dim))
     params["te"] = nets.te.init(k_te, obs, obs)
     if nets.ti is not None:
         params["ti"] = nets.ti.init(k_ti, obs, obs)
-    return new_state(params, ["value", "te"], config.lr, config, spec.obs_dim, spec.action_dim)
+    constants = {"region_states": region_states, "goal_dims": goal_dims,
+                 "cluster_centers": jnp.asarray(spec.prepared.get("cluster_centers", np.zeros((0, len(goal_dims)))),
+                                                jnp.float32),
+                 "region_class": jnp.asarray(spec.prepared.get("region_class", np.zeros(0)), jnp.int32)}
+    return new_state(params, ["value", "te"], config.lr, config, spec.obs_dim, spec.action_dim, constants=constants)
 
 
 # ---------------------------------------------------------------- sampling
@@ -268,20 +339,55 @@ def te_rewards(goal_offset: jax.Array, d: jax.Array, reached: jax.Array, cfg: RD
     return -(1.0 - jnp.power(cfg.discount, k)) / (1.0 - cfg.discount)
 
 
-def ti_batch(idx: jax.Array, tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.Array]:
-    """Eq. 10 targets s_z (own next region entry, or s_{min(t+2H, end)} for RD-HRL-TRE), their
-    distance d = z - t, and pi^h's target s_{min(t+H, z)} for the goal g := s_z (Eq. 3)."""
+def ti_batch(batch: dict[str, jax.Array], tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.Array]:
+    """Eq. 10's target s_z for each sampled t (with goal g = HIQL's high-level goal), its distance
+    d = z - t, and pi^h's pair for the goal g := s_z (Eq. 3): target s_{min(t+H, z)}.
+
+    ti_target: "next-entry" = the own trajectory's next region entry strictly after t, the episode's
+    last state where there is none (Eq. 10 read literally; those are counted in `ti_fallback`);
+    "region-h" = the first entry of a region other than the one t last entered, >= H steps ahead
+    (none: the sample is masked out of the TI loss and pi^h trains on HIQL's own pair instead);
+    "2H" = s_{min(t+2H, end)} (RD-HRL-TRE). ti_goal_clip: where g is a state of the own trajectory
+    reached before s_z (or there is no s_z), g itself is the target (class "g" of the categorical
+    head), as HIQL's pi^h target is s_{min(t+H, g)}.
+    """
+    idx = batch["indices"]
     end = tables["end_index"][idx]
-    if cfg.ti_target == "regions":
-        z = tables["next_entry_index"][idx]  # the trajectory end where there is no next entry
+    if cfg.ti_target == "next-entry":
+        z = tables["next_entry_index"][idx]
+        fallback = ~tables["has_next_entry"][idx]
+        valid = jnp.ones(idx.shape, bool)
+    elif cfg.ti_target == "region-h":
+        z = tables["far_entry_index"][idx]
+        valid = tables["far_entry_valid"][idx]
+        fallback = ~valid
     else:
         z = jnp.minimum(idx + 2 * cfg.waysteps, end)
+        valid = jnp.ones(idx.shape, bool)
+        fallback = jnp.zeros(idx.shape, bool)
+    to_goal = jnp.zeros(idx.shape, bool)
+    if cfg.ti_goal_clip:
+        goal = batch["high_actor_goal_index"]
+        to_goal = ~batch["high_actor_random"] & (~valid | (goal <= z))
+        z = jnp.where(to_goal, goal, z)
+        valid = valid | to_goal
+    n_regions = tables["region_class"].max() + 1
+    region = tables["region_class"][tables["labels"][z]]
+    label = jnp.where(to_goal, n_regions, jnp.maximum(region, 0))  # class of the categorical head
+    if cfg.ti_head == "categorical":
+        valid = valid & (to_goal | (region >= 0))  # only regions (and g) are classes
     obs = tables["observations"]
+    keep = valid[:, None]
     return {
         "ti_targets": obs[z],
         "ti_distance": z - idx,
         "ti_target_index": z,
-        "subgoal_targets": obs[jnp.minimum(idx + cfg.waysteps, z)],
+        "ti_label": label,
+        "ti_valid": valid.astype(jnp.float32),
+        "ti_fallback": fallback.astype(jnp.float32),
+        "ti_to_goal": to_goal.astype(jnp.float32),
+        "ti_high_goals": jnp.where(keep, obs[z], batch["high_actor_goals"]),
+        "subgoal_targets": jnp.where(keep, obs[jnp.minimum(idx + cfg.waysteps, z)], batch["high_actor_targets"]),
     }
 
 
@@ -290,7 +396,7 @@ def sample(key: jax.Array, tables: Tables, config: RDHRLConfig) -> dict:
     batch = hiql_batch(k_hiql, tables, config.batch_size, config.sampling())
     batch.update(te_batch(k_te, tables, config))
     if config.use_ti:
-        batch.update(ti_batch(batch["indices"], tables, config))
+        batch.update(ti_batch(batch, tables, config))
     return batch
 
 
@@ -311,9 +417,44 @@ def te_loss(params: dict, target_params: dict, nets: RDNets, batch: dict, cfg: R
                   "te_cross_frac": batch["te_cross"].mean(), "te_distance": batch["te_distance"].mean()}
 
 
-def ti_loss(params: dict, nets: RDNets, batch: dict, cfg: RDHRLConfig) -> tuple[jax.Array, dict]:
-    """Eq. 10: AWR on the raw observation of s_z with weight exp(beta^d * A^TI), A^TI from TE (or V)."""
-    obs, goals, s_z = batch["observations"], batch["high_actor_goals"], batch["ti_targets"]
+def ti_head_output(state: AgentState, params: dict, obs: jax.Array, goals: jax.Array) -> jax.Array:
+    """The TI head's raw output: the Gaussian mean of g^TI (absolute), s + Delta (residual), or
+    logits over Z + {g} (categorical)."""
+    out = state_networks(state).ti.apply(params, obs, goals)
+    return obs + out if state.config.ti_head == "residual" else out
+
+
+def ti_choice(state: AgentState, out: jax.Array, goals: jax.Array, classes: jax.Array) -> jax.Array:
+    """g^TI for categorical `classes`: the region's representative entry state, or g (last class)."""
+    region_states = state.constants["region_states"]
+    n = region_states.shape[0]
+    return jnp.where((classes == n)[..., None], goals, region_states[jnp.minimum(classes, n - 1)])
+
+
+def ti_prediction(state: AgentState, out: jax.Array, goals: jax.Array) -> jax.Array:
+    """The most likely g^TI (the mean, or the representative of the arg-max class)."""
+    return ti_choice(state, out, goals, jnp.argmax(out, -1)) if state.config.ti_head == "categorical" else out
+
+
+def ti_weights(adv: jax.Array, distance: jax.Array, cfg: RDHRLConfig) -> jax.Array:
+    """Eq. 10's AWR weight: exp(beta^d A^TI) ("beta-d"), or exp(ti_alpha A^TI / d) ("per-step": the
+    advantage per step of the macro-step, so far and near right-way targets are weighed alike);
+    clipped at 100 as HIQL's."""
+    d = jnp.maximum(distance, 1).astype(jnp.float32)
+    if cfg.ti_weighting == "per-step":
+        return awr_weights(adv / d, cfg.ti_alpha)
+    return awr_weights(adv, jnp.minimum(jnp.power(cfg.ti_alpha, d), TI_TEMPERATURE_CAP))
+
+
+def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
+    return (x * mask).sum() / jnp.maximum(mask.sum(), 1.0)
+
+
+def ti_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, dict]:
+    """Eq. 10: AWR on s_z with weight ti_weights(A^TI), A^TI = TE(s_z, g) - TE(s_t, g) (or V), over the
+    samples that have a target; and the diagnostics of TI's quality on them."""
+    cfg, nets = state.config, state_networks(state)
+    obs, goals, s_z, mask = batch["observations"], batch["high_actor_goals"], batch["ti_targets"], batch["ti_valid"]
     b = obs.shape[0]
     stacked = hiql.pairs((s_z, goals), (obs, goals))
     if cfg.ti_advantage == "te":
@@ -321,20 +462,31 @@ def ti_loss(params: dict, nets: RDNets, batch: dict, cfg: RDHRLConfig) -> tuple[
     else:
         v = hiql.goal_values(nets.hier, jax.lax.stop_gradient(params["value"]), *stacked)
     adv = v[:b] - v[b:]
-    beta_d = jnp.minimum(jnp.power(cfg.ti_alpha, batch["ti_distance"].astype(jnp.float32)), TI_TEMPERATURE_CAP)
-    weights = awr_weights(adv, beta_d)
-    mean = nets.ti.apply(params["ti"], obs, goals)
-    loss = -(weights * gaussian_log_prob(mean, s_z)).mean()
-    return loss, {"ti_loss": loss, "ti_adv": adv.mean(), "ti_weight": weights.mean(),
-                  "ti_distance": batch["ti_distance"].mean(), "ti_mse": jnp.square(mean - s_z).mean()}
+    weights = ti_weights(adv, batch["ti_distance"], cfg)
+    out = ti_head_output(state, params["ti"], obs, goals)
+    if cfg.ti_head == "categorical":
+        log_prob = jnp.take_along_axis(jax.nn.log_softmax(out), batch["ti_label"][:, None], -1)[:, 0]
+    else:
+        log_prob = gaussian_log_prob(out, s_z)
+    loss = -masked_mean(weights * log_prob, mask)
+    dims = state.constants["goal_dims"]
+    error = jnp.linalg.norm((ti_prediction(state, out, goals) - s_z)[:, dims], axis=-1)
+    stay = jnp.linalg.norm((obs - s_z)[:, dims], axis=-1)
+    return loss, {"ti_loss": loss, "ti_adv": masked_mean(adv, mask), "ti_weight": masked_mean(weights, mask),
+                  "ti_clip_frac": masked_mean((weights >= AWR_WEIGHT_CLIP).astype(jnp.float32), mask),
+                  "ti_distance": masked_mean(batch["ti_distance"].astype(jnp.float32), mask),
+                  "ti_error": masked_mean(error, mask), "ti_stay_error": masked_mean(stay, mask),
+                  "ti_beats_stay": masked_mean((error < stay).astype(jnp.float32), mask),
+                  "ti_fallback_frac": batch["ti_fallback"].mean(), "ti_valid_frac": mask.mean(),
+                  "ti_goal_frac": batch["ti_to_goal"].mean()}
 
 
 def rdhrl_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, dict]:
     cfg, nets = state.config, state_networks(state)
     if cfg.use_ti:  # Eq. 3 with g := s_z: target s_{min(t+H, z)}, A^h = V(s_{t+H}, s_z) - V(s_t, s_z)
-        loss, metrics = hiql.actor_losses(params, nets.hier, batch, cfg, batch["ti_targets"],
+        loss, metrics = hiql.actor_losses(params, nets.hier, batch, cfg, batch["ti_high_goals"],
                                           batch["subgoal_targets"])
-        ti, ti_metrics = ti_loss(params, nets, batch, cfg)
+        ti, ti_metrics = ti_loss(params, state, batch)
         loss, metrics = loss + ti, {**metrics, **ti_metrics}
     else:  # RD-HRL-TI (App. G.3): HIQL's goals, A^h = TE(s_{t+H}, g) - TE(s_t, g)
         goals, targets = batch["high_actor_goals"], batch["high_actor_targets"]
@@ -377,10 +529,19 @@ def steps_to_goal(state: AgentState, obs: jax.Array, goal: jax.Array) -> jax.Arr
 
 
 def decision_target(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
-                    temperature: jax.Array | float) -> jax.Array:
-    """g^TI ~ TI(. | s, g) (its mean at temperature 0), or g itself when it is near (direct_goal_steps)."""
-    cfg, nets = state.config, state_networks(state)
-    g_ti = gaussian_sample(key, nets.ti.apply(state.params["ti"], obs, goal), temperature)
+                    temperature: jax.Array | float, exclude: jax.Array | None = None) -> jax.Array:
+    """g^TI ~ TI(. | s, g) (Eq. 7; the mean or arg-max class at temperature 0), or g itself where
+    V says g is within direct_goal_steps. `exclude` (categorical): a region class per row that
+    may not be chosen (-1: none), the region last entered, as in training's "region-h" targets."""
+    cfg = state.config
+    out = ti_head_output(state, state.params["ti"], obs, goal)
+    if cfg.ti_head == "categorical":
+        if exclude is not None:
+            out = jnp.where(jnp.arange(out.shape[-1]) == exclude[..., None], -jnp.inf, out)
+        sampled = jax.random.categorical(key, out / jnp.maximum(temperature, 1e-6))
+        g_ti = ti_choice(state, out, goal, jnp.where(temperature > 0, sampled, jnp.argmax(out, -1)))
+    else:
+        g_ti = gaussian_sample(key, out, temperature)
     limit = 2 * cfg.waysteps if cfg.direct_goal_steps is None else cfg.direct_goal_steps
     if limit > 0:
         near = steps_to_goal(state, obs, goal) <= limit
@@ -388,18 +549,61 @@ def decision_target(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax
     return g_ti
 
 
-def act(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
-        temperature: jax.Array | float) -> jax.Array:
+def act_init(state: AgentState, obs: jax.Array, goal: jax.Array) -> dict[str, jax.Array]:
+    """Per-episode memory: the held g^TI, how many steps it has been held (full: plan at once) and
+    the region class last entered (-1: none yet)."""
+    return {"target": jnp.asarray(goal, jnp.float32),
+            "age": jnp.full(obs.shape[:1], max(hold_steps(state.config), 1), jnp.int32),
+            "last_region": jnp.full(obs.shape[:1], -1, jnp.int32)}
+
+
+def region_of(state: AgentState, obs: jax.Array) -> jax.Array:
+    """The region class of each observation's nearest cluster centre (Eq. 5), -1 outside Z."""
+    features = obs[..., state.constants["goal_dims"]] if state.config.cluster_features == "goal" else obs
+    centers = state.constants["cluster_centers"]
+    cluster = jnp.argmin(jnp.square(features[..., None, :] - centers).sum(-1), axis=-1)
+    return state.constants["region_class"][cluster]
+
+
+def hold_steps(cfg: RDHRLConfig) -> int:
+    return cfg.waysteps if cfg.ti_hold_steps is None else cfg.ti_hold_steps
+
+
+def act_step(state: AgentState, memory: dict, obs: jax.Array, goal: jax.Array, key: jax.Array,
+             temperature: jax.Array | float) -> tuple[jax.Array, dict, dict[str, jax.Array]]:
+    """Eq. 7 / Algorithm 2 with a held decision-level target (App. E, Fig. 5: a new g^TI once the
+    old one is reached): re-plan g^TI when ti_hold_steps have passed (which also ends a stall) or,
+    with holding, when V says the held g^TI is within ti_reached_steps; then g^h = pi^h(s, g^TI),
+    a = pi^l(s, g^h). ti_hold_steps = 0 re-plans every step. The categorical TI never re-chooses
+    the region the agent last entered (training's "region-h" targets never are that region)."""
     cfg = state.config
     if not cfg.use_ti:  # RD-HRL-TI: HIQL's acting on the task goal
-        return hiql.act_towards(state, obs, goal, key, temperature)
+        return hiql.act_towards(state, obs, goal, key, temperature), memory, {}
     k_ti, k_act = jax.random.split(key)
-    g_ti = decision_target(state, obs, goal, k_ti, temperature)
+    replan = memory["age"] >= hold_steps(cfg)
+    if hold_steps(cfg) > 0 and cfg.ti_reached_steps > 0:
+        replan = replan | (steps_to_goal(state, obs, memory["target"]) <= cfg.ti_reached_steps)
+    last = memory["last_region"]
+    if cfg.ti_head == "categorical":
+        here = region_of(state, obs)
+        last = jnp.where(here >= 0, here, last)
+    planned = decision_target(state, obs, goal, k_ti, temperature, last if cfg.ti_head == "categorical" else None)
+    target = jnp.where(replan[:, None], planned, memory["target"])
+    memory = {"target": target, "age": jnp.where(replan, 1, memory["age"] + 1), "last_region": last}
     if cfg.use_high_policy:
-        return hiql.act_towards(state, obs, g_ti, k_act, temperature)
-    # RD-HRL-HP: pi^l directly on phi(s, g^TI) (the raw g^TI where there is no representation)
-    rep = hiql.representation(state_networks(state).hier, state.params["value"], obs, g_ti)
-    return hiql.act_low(state, obs, rep, k_act, temperature)
+        actions = hiql.act_towards(state, obs, target, k_act, temperature)
+    else:  # RD-HRL-HP: pi^l directly on phi(s, g^TI) (the raw g^TI where there is no representation)
+        rep = hiql.representation(state_networks(state).hier, state.params["value"], obs, target)
+        actions = hiql.act_low(state, obs, rep, k_act, temperature)
+    return actions, memory, {"g^TI": target}
+
+
+def act(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
+        temperature: jax.Array | float) -> jax.Array:
+    """One step of act_step from a fresh memory (g^TI planned now); a single observation works too."""
+    if obs.ndim == 1:
+        return act(state, obs[None], goal[None], key, temperature)[0]
+    return act_step(state, act_init(state, obs, goal), obs, goal, key, temperature)[0]
 
 
 # ---------------------------------------------------------------- plugins
@@ -407,13 +611,18 @@ def act(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
 
 def _algorithm(name: str, description: str, paper: RDHRLConfig) -> Algorithm:
     return Algorithm(name=name, description=description, configs=profiles(paper), init=init, update=update,
-                     act=act, sample=sample, prepare=prepare)
+                     act=act, sample=sample, prepare=prepare, act_init=act_init, act_step=act_step,
+                     report_prepared=report_prepared)
 
 
 RDHRL = _algorithm("rdhrl", "RD-HRL: HIQL + TRE transition regions, TE region value, TI decision-level targets",
                    RDHRLConfig())
+RDHRL_PAPER = _algorithm("rdhrl-paper", "RD-HRL read literally: TI = Gaussian over the next region entry (episode "
+                         "end if none), weight exp(beta^d A), Eq. 9's {0,1} TE reward, re-planned every step",
+                         RDHRLConfig(ti_target="next-entry", ti_goal_clip=False, ti_head="absolute",
+                                     ti_weighting="beta-d", ti_alpha=1.0, te_reward="paper", ti_hold_steps=0))
 RDHRL_TRE = _algorithm("rdhrl-tre", "RD-HRL-TRE: TI learns s_{t+2H} instead of transition regions",
-                       RDHRLConfig(ti_target="2H"))
+                       RDHRLConfig(ti_target="2H", ti_head="residual"))  # s_{t+2H} is no region: a state head
 RDHRL_HP = _algorithm("rdhrl-hp", "RD-HRL-HP: no high-level policy; pi^l receives phi(s, g^TI)",
                       RDHRLConfig(use_high_policy=False))
 RDHRL_TE = _algorithm("rdhrl-te", "RD-HRL-TE: TI advantage from V instead of TE", RDHRLConfig(ti_advantage="value"))

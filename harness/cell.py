@@ -86,6 +86,7 @@ def run_cell(cell: Cell, store: ResultsStore, dataset: GoalDataset, prepared: Pr
         if step not in written:
             store.write_row(row)
         save_checkpoint(store.checkpoint_path(cell), state, key, step)
+        save_checkpoint(store.step_checkpoint_path(cell.cell_id, step), state, key, step)
         last = {"step": step, "score": result.score}
         if progress is not None:
             progress({"cell_id": cell.cell_id, **last, "total": budget.train_steps})

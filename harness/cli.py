@@ -67,7 +67,36 @@ def cmd_data(args: argparse.Namespace) -> int:
         out = views.plot_dataset(dataset, Path(args.out))
         print(f"wrote {out}")
     elif args.action == "regions":
-        print(views.regions_report(dataset, Path(args.out), args.n_clusters, args.min_future_clusters, args.seed))
+        print(regions_report(args, suite, dataset))
+    return 0
+
+
+def regions_report(args: argparse.Namespace, suite: object, dataset: object) -> str:
+    """The algorithm's own figure of its `prepare` output, with the config training would use."""
+    from harness.cell import prepare, resolve_config
+    from harness.plugin import apply_overrides
+    from harness.registry import get_algorithm
+    from harness.results import Cell
+
+    algo = get_algorithm(args.algo)
+    if algo.report_prepared is None:
+        raise HarnessError(f"algorithm {args.algo!r} has nothing to show for `data regions` (no report_prepared hook)")
+    overrides = dict(item.split("=", 1) for item in args.set or [] if "=" in item)
+    if len(overrides) != len(args.set or []):
+        raise HarnessError("--set takes FIELD=VALUE (e.g. --set n_clusters=30)")
+    if args.n_clusters is not None:
+        overrides["n_clusters"] = "none" if args.n_clusters == "auto" else args.n_clusters
+    if args.min_future_clusters is not None:
+        overrides["min_future_clusters"] = args.min_future_clusters
+    config = apply_overrides(resolve_config(Cell(suite.name, args.task, args.algo, 0, args.profile)), overrides,
+                             owner=args.algo)
+    return algo.report_prepared(dataset, prepare(algo, dataset, config), config, Path(args.out))
+
+
+def cmd_rollouts(args: argparse.Namespace) -> int:
+    from harness.rollouts import rollouts_report
+
+    print(rollouts_report(Path(args.run_dir), args.cell, args.step, args.episodes, Path(args.out)))
     return 0
 
 
@@ -122,9 +151,10 @@ def build_parser() -> argparse.ArgumentParser:
         if action in ("plot", "regions"):
             d.add_argument("--out", required=True, help="output PNG")
         if action == "regions":
-            d.add_argument("--n-clusters", default="60", help="an integer, or 'auto' (Appendix C WCSS rule)")
-            d.add_argument("--min-future-clusters", type=int, default=3)
-            d.add_argument("--seed", type=int, default=0)
+            d.add_argument("--algo", default="rdhrl", help="whose prepare to run and draw (default rdhrl)")
+            d.add_argument("--set", action="append", help="FIELD=VALUE config override (as `run --set`)")
+            d.add_argument("--n-clusters", help="shorthand for --set n_clusters=N ('auto': Appendix C WCSS rule)")
+            d.add_argument("--min-future-clusters", type=int, help="shorthand for --set min_future_clusters=K")
         d.set_defaults(func=cmd_data)
     fetch = dsub.add_parser("fetch", help="download a task's dataset where there is network")
     fetch.add_argument("task")
@@ -148,6 +178,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--eval-episodes", type=int, help="override the profile's episodes per evaluation task")
     run.add_argument("--quiet", action="store_true")
     run.set_defaults(func=cmd_run)
+
+    ro = sub.add_parser("rollouts", help="replay a checkpoint's evaluation episodes and draw its targets")
+    ro.add_argument("run_dir")
+    ro.add_argument("--cell", required=True, help="cell id (a folder name under RUN_DIR/rows)")
+    ro.add_argument("--step", type=int, help="evaluation step of the checkpoint (default: the latest)")
+    ro.add_argument("--episodes", type=int, default=5, help="episodes, round-robin over the evaluation tasks")
+    ro.add_argument("--out", required=True, help="output PNG")
+    ro.set_defaults(func=cmd_rollouts)
 
     rep = sub.add_parser("report", help="tables (Markdown/LaTeX/CSV), statistics and plots from run dirs")
     rep.add_argument("dirs", nargs="+")

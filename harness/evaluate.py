@@ -5,13 +5,24 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import jax
 import numpy as np
 
 from harness.suite import EvalEnv, EvalTask, Suite
 
-Policy = Callable[[np.ndarray, np.ndarray, jax.Array], np.ndarray]
+Recorder = Callable[[np.ndarray, dict[str, np.ndarray], np.ndarray], None]
+
+
+class Policy(Protocol):
+    """What `rollout` needs of a policy (harness.train.Policy is one)."""
+
+    targets: dict[str, np.ndarray]
+
+    def reset(self, obs: np.ndarray, goals: np.ndarray) -> None: ...
+
+    def __call__(self, obs: np.ndarray, goals: np.ndarray, key: jax.Array) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -28,17 +39,24 @@ def episode_seed(cell_seed: int, task_index: int, episode: int, evaluation: int)
 
 def rollout(
     policy: Policy, envs: Sequence[EvalEnv], tasks: Sequence[EvalTask], seeds: Sequence[int], key: jax.Array,
+    recorder: Recorder | None = None,
 ) -> tuple[np.ndarray, int]:
-    """Run one episode in each env (env i on tasks[i] with seeds[i]) in lockstep; final progress."""
+    """Run one episode in each env (env i on tasks[i] with seeds[i]) in lockstep; final progress.
+
+    `recorder(obs, targets, done)`, if given, sees every step's observations (before acting), the
+    policy's intermediate targets for them and which episodes were already over."""
     first = [env.reset(task, seed) for env, task, seed in zip(envs, tasks, seeds)]
     obs = np.stack([o for o, _ in first])
     goals = np.stack([g for _, g in first])
     progress = np.zeros(len(envs))
     done = np.zeros(len(envs), bool)
     steps = 0
+    policy.reset(obs, goals)
     for _ in range(max(env.max_episode_steps for env in envs)):
         key, k_act = jax.random.split(key)
         actions = policy(obs, goals, k_act)
+        if recorder is not None:
+            recorder(obs.copy(), policy.targets, done.copy())
         for i in np.flatnonzero(~done):
             obs[i], progress[i], done[i] = envs[i].step(actions[i])
             steps += 1

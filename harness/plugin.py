@@ -8,6 +8,21 @@ A plugin is an `Algorithm` value exposed through the entry-point group `harness.
     sample(key, tables, config)                -> batch                the goal sampling it needs
     prepare(dataset, config)                   -> Prepared (optional)  offline pre-processing
 
+Optional hooks:
+
+    act_init(state, obs, goal)                 -> memory               per-episode policy memory
+    act_step(state, memory, obs, goal, key, temperature) -> (actions, memory, targets)
+    report_prepared(dataset, prepared, config, out) -> str             figure + summary of `prepare`'s output
+
+`act_init` / `act_step` give a policy memory across the steps of an episode (e.g. RD-HRL holds its
+decision-level target g^TI until it is reached). Both are batched and pure (jitted like `act`);
+`memory` is any pytree with a leading batch axis. `targets` is a dict of named intermediate
+targets in observation space, each (batch, obs_dim) (RD-HRL: {"g^TI": ...}); `harness rollouts`
+draws them over time. With the hooks, evaluation uses `act_step`; without them, `act`.
+`report_prepared` draws what `prepare` made into `out` and returns a text summary (RD-HRL: the
+transition regions, paper Fig. 4); `harness data regions` calls it on the output of the same
+`prepare`, with the same per-task settings and `--set` overrides, that training uses.
+
 `configs[profile]` are frozen dataclasses with the plugin's defaults per profile. The engine owns
 jit, lax.scan, vmap over seeds, checkpoints and NaN detection; a plugin with `jax=False` (e.g. a
 PyTorch one) gets numpy batches, one `update` per call, and nothing jitted.
@@ -54,6 +69,9 @@ class Algorithm:
     act: Callable[..., Any]
     sample: Callable[..., Any]
     prepare: Callable[[GoalDataset, Any], Prepared] | None = None
+    act_init: Callable[..., Any] | None = None
+    act_step: Callable[..., Any] | None = None
+    report_prepared: Callable[..., str] | None = None
     jax: bool = True
 
     def config(self, profile: str, overrides: Mapping[str, Any] | None = None) -> Any:

@@ -8,6 +8,7 @@ Layout of a run directory `DIR`:
     DIR/failed/<cell_id>.json            the cell failed: reason, step, attempt (traceback in logs/)
     DIR/logs/<cell_id>.log               the cell's log and tracebacks
     DIR/checkpoints/<cell_id>.pkl        the cell's latest training checkpoint (for resume)
+    DIR/checkpoints/<cell_id>/step-S.pkl the checkpoint at each evaluation step S (for rollouts)
 
 Rows are never rewritten: a resumed cell only adds rows for steps it has not written yet. Readers
 (`load_results`) see one row per (cell, evaluation step).
@@ -115,6 +116,14 @@ class ResultsStore:
 
     def checkpoint_path(self, cell: Cell) -> Path:
         return self.root / "checkpoints" / f"{cell.cell_id}.pkl"
+
+    def step_checkpoint_path(self, cell_id: str, step: int) -> Path:
+        """The checkpoint kept at each evaluation step (for `harness rollouts --step`)."""
+        return self.root / "checkpoints" / cell_id / f"step-{step}.pkl"
+
+    def checkpoint_steps(self, cell_id: str) -> list[int]:
+        d = self.root / "checkpoints" / cell_id
+        return sorted(int(p.stem.split("-")[1]) for p in d.glob("step-*.pkl")) if d.exists() else []
 
     def write_manifest(self, manifest: dict[str, Any]) -> None:
         """The first run writes manifest.json; a resume appends its own to manifest-resumes.jsonl."""

@@ -146,14 +146,39 @@ def load_checkpoint(path: Path) -> tuple[Any, jax.Array, int] | None:
     return payload["state"], jnp.asarray(payload["key"]), int(payload["step"])
 
 
-_JITTED_ACT: dict[str, Callable[..., Any]] = {}
+_JITTED_ACT: dict[str, tuple[Callable[..., Any], Callable[..., Any]]] = {}
 
 
-def make_policy(algo: Algorithm, state: Any) -> Callable[[np.ndarray, np.ndarray, jax.Array], np.ndarray]:
-    """A batched (obs, goals, key) -> actions function at evaluation temperature 0 (compiled once)."""
-    if algo.jax:
-        if algo.name not in _JITTED_ACT:
-            _JITTED_ACT[algo.name] = jax.jit(lambda s, o, g, k: algo.act(s, o, g, k, 0.0))
-        act = _JITTED_ACT[algo.name]
-        return lambda obs, goals, key: np.asarray(act(state, obs, goals, key))
-    return lambda obs, goals, key: np.asarray(algo.act(state, obs, goals, key, 0.0))
+class Policy:
+    """A batched policy at evaluation temperature 0 for one episode per row: `reset(obs, goals)` at
+    the start of the episodes, then `policy(obs, goals, key) -> actions` every step. `targets` holds
+    the last step's intermediate targets (the plugin's `act_step` hook; empty without it)."""
+
+    def __init__(self, algo: Algorithm, state: Any) -> None:
+        self.algo, self.state = algo, state
+        self.memory: Any = None
+        self.targets: dict[str, np.ndarray] = {}
+        if algo.act_step is None:
+            step = lambda s, m, o, g, k: (algo.act(s, o, g, k, 0.0), m, {})  # noqa: E731
+            init = lambda s, o, g: None  # noqa: E731
+        else:
+            step = lambda s, m, o, g, k: algo.act_step(s, m, o, g, k, 0.0)  # noqa: E731
+            init = algo.act_init
+        if algo.jax:
+            if algo.name not in _JITTED_ACT:
+                _JITTED_ACT[algo.name] = (jax.jit(init), jax.jit(step))
+            init, step = _JITTED_ACT[algo.name]
+        self._init, self._step = init, step
+
+    def reset(self, obs: np.ndarray, goals: np.ndarray) -> None:
+        self.memory = self._init(self.state, obs, goals)
+
+    def __call__(self, obs: np.ndarray, goals: np.ndarray, key: jax.Array) -> np.ndarray:
+        actions, self.memory, targets = self._step(self.state, self.memory, obs, goals, key)
+        self.targets = {k: np.asarray(v) for k, v in targets.items()}
+        return np.asarray(actions)
+
+
+def make_policy(algo: Algorithm, state: Any) -> Policy:
+    """The evaluation policy of a trained state (compiled once per algorithm)."""
+    return Policy(algo, state)

@@ -33,12 +33,18 @@ TOY_NEXT_ENTRY = [3, 3, 3, 5, 5, 6, 6, 8, 11, 11, 11, 11, 13, 15, 15, 15]
 # TE pairs (t1 -> t2'): 0 -> 3 (d 3, z1 entries {3, 8}), 3 -> 5 (d 2, z2 {5, 13}), 13 -> 15 (d 2, z0 {0, 15})
 TOY_TE = {0: (3, {3, 8}), 3: (5, {5, 13}), 13: (15, {0, 15})}
 EPISODE = np.repeat([0, 1, 2], [7, 5, 4])
+# "region-h" targets with H = 2: the first entry >= t + 2 of a region other than the one t last
+# entered. A: t=0,1 (in z0) -> 3 (z1); t=2 -> 5; t=3 (last entered z1) -> 5 (z2); t>=4: the next
+# entry (8) is on another trajectory, so none. B: entry 8 is < t + 2 for t=7, nothing after: none.
+# C: t=12 (no region yet) -> 15; t=13 (in z2) -> 15 (z0); t=14, 15: none. None = the episode end.
+TOY_FAR_ENTRY = [3, 3, 5, 5, 6, 6, 6, 11, 11, 11, 11, 11, 15, 15, 15, 15]
+TOY_FAR_VALID = [True] * 4 + [False] * 8 + [True, True, False, False]
 
 
 def toy_tables() -> dict:
     obs = np.stack([np.arange(16, dtype=np.float32), np.zeros(16, np.float32)], axis=1)
     ds = GoalDataset(obs, np.zeros((16, 2), np.float32), obs + 0.5, TOY_ENDS)
-    tables, _ = rdhrl.tre_tables(TOY_LABELS, TOY_ENDS, 6, 2)
+    tables, _, _ = rdhrl.tre_tables(TOY_LABELS, TOY_ENDS, 6, 2, waysteps=2)
     return device_tables(ds, tables)
 
 
@@ -63,9 +69,12 @@ def smoke_data(medium_stitch: GoalDataset) -> tuple[GoalDataset, object]:
 
 
 def test_tre_tables_on_the_toy() -> None:
-    tables, info = rdhrl.tre_tables(TOY_LABELS, TOY_ENDS, 6, 2)
+    tables, info, _ = rdhrl.tre_tables(TOY_LABELS, TOY_ENDS, 6, 2, waysteps=2)
     assert info["regions"] == [0, 1, 2] and info["n_regions"] == 3
     assert tables["next_entry_index"].tolist() == TOY_NEXT_ENTRY
+    assert tables["far_entry_index"].tolist() == TOY_FAR_ENTRY
+    assert tables["far_entry_valid"].tolist() == TOY_FAR_VALID
+    assert tables["region_class"].tolist() == [0, 1, 2, -1, -1, -1]
     assert sorted(tables["te_start_index"].tolist()) == sorted(TOY_TE)
     ptr, idx = tables["region_entry_ptr"], tables["region_entry_idx"]
     assert [idx[ptr[r]:ptr[r + 1]].tolist() for r in range(3)] == [[0, 15], [3, 8], [5, 13]]
@@ -73,12 +82,12 @@ def test_tre_tables_on_the_toy() -> None:
 
 def test_tre_errors_are_one_line() -> None:
     with pytest.raises(HarnessError, match="no transition region"):
-        rdhrl.tre_tables(TOY_LABELS, TOY_ENDS, 6, 4)
+        rdhrl.tre_tables(TOY_LABELS, TOY_ENDS, 6, 4, waysteps=2)
     labels = np.array([0, 1, 2, 2, 0, 3, 2, 2, 1])  # Z = {2} (futures {2, 0, 1}), entered once per episode
     ends = np.zeros(9, dtype=bool)
     ends[[4, 8]] = True
     with pytest.raises(HarnessError, match="no trajectory enters two") as exc:
-        rdhrl.tre_tables(labels, ends, 4, 3)
+        rdhrl.tre_tables(labels, ends, 4, 3, waysteps=2)
     assert "\n" not in str(exc.value)
 
 
@@ -89,7 +98,7 @@ def test_prepare_on_real_data(smoke_data) -> None:
         assert prep.tables[key].shape == (ds.size,)
     assert prep.tables["region_entry_ptr"].shape == (61,)
     with pytest.raises(HarnessError, match="min_future_clusters"):  # what prepare raises on the same labels
-        rdhrl.tre_tables(prep.tables["labels"], ds.episode_ends, 60, 1000)
+        rdhrl.tre_tables(prep.tables["labels"], ds.episode_ends, 60, 1000, waysteps=25)
 
 
 def test_prepare_chooses_n_automatically(smoke_data) -> None:
@@ -153,25 +162,80 @@ def test_cu_never_crosses_trajectories(smoke_data) -> None:
 # ---------------------------------------------------------------- TI / pi^h targets (Eq. 10, 3)
 
 
-@pytest.mark.parametrize("name", ["rdhrl", "rdhrl-tre"])
-def test_ti_targets(name: str) -> None:
-    cfg = config(name, batch_size=512, waysteps=2)
+@pytest.mark.parametrize("name", ["rdhrl-paper", "rdhrl-tre"])
+def test_ti_targets_literal_and_2h(name: str) -> None:
+    """Eq. 10 read literally (next entry strictly after t, the episode end if none) and RD-HRL-TRE's
+    s_{min(t+2H, end)}, without goal clipping: every sample has a target."""
+    cfg = config(name, batch_size=512, waysteps=2, ti_goal_clip=False)
     b = jax.tree.map(np.asarray, sample(jax.random.PRNGKey(2), toy_tables(), cfg))
     idx = b["indices"]
     end = np.array([6] * 7 + [11] * 5 + [15] * 4)[idx]
-    z = np.array(TOY_NEXT_ENTRY)[idx] if name == "rdhrl" else np.minimum(idx + 4, end)
+    z = np.array(TOY_NEXT_ENTRY)[idx] if name == "rdhrl-paper" else np.minimum(idx + 4, end)
     np.testing.assert_array_equal(b["ti_target_index"], z)
     np.testing.assert_array_equal(b["ti_targets"][:, 0], z)
     np.testing.assert_array_equal(b["ti_distance"], z - idx)
     np.testing.assert_array_equal(b["subgoal_targets"][:, 0], np.minimum(idx + 2, z))
+    np.testing.assert_array_equal(b["ti_high_goals"][:, 0], z)
+    assert b["ti_valid"].min() == 1.0
+    fallback = np.isin(idx, [5, 6, 8, 9, 10, 11, 15]) if name == "rdhrl-paper" else np.zeros_like(idx, bool)
+    np.testing.assert_array_equal(b["ti_fallback"], fallback.astype(np.float32))  # no next entry: the end
+
+
+def test_ti_targets_region_h_with_goal_clip() -> None:
+    """The default: first entry of another region >= H ahead; g itself where the own trajectory
+    reaches g first; no target (masked, pi^h on HIQL's pair) where neither exists."""
+    cfg = config("rdhrl", batch_size=2048, waysteps=2, high_p_randomgoal=0.3)
+    b = jax.tree.map(np.asarray, sample(jax.random.PRNGKey(3), toy_tables(), cfg))
+    idx, goal, random = b["indices"], b["high_actor_goal_index"], b["high_actor_random"]
+    far, far_valid = np.array(TOY_FAR_ENTRY)[idx], np.array(TOY_FAR_VALID)[idx]
+    to_goal = ~random & (~far_valid | (goal <= far))
+    z = np.where(to_goal, goal, far)
+    valid = far_valid | to_goal
+    assert to_goal.any() and (far_valid & ~to_goal).any() and (~valid).any()  # all three cases drawn
+    np.testing.assert_array_equal(b["ti_to_goal"], to_goal.astype(np.float32))
+    np.testing.assert_array_equal(b["ti_valid"], valid.astype(np.float32))
+    np.testing.assert_array_equal(b["ti_target_index"][valid], z[valid])
+    np.testing.assert_array_equal(b["ti_label"][valid], np.where(to_goal, 3, TOY_LABELS[z])[valid])  # class 3 = g
+    np.testing.assert_array_equal(b["ti_high_goals"][valid, 0], z[valid])
+    np.testing.assert_array_equal(b["subgoal_targets"][valid, 0], np.minimum(idx + 2, z)[valid])
+    np.testing.assert_array_equal(b["ti_high_goals"][~valid], b["high_actor_goals"][~valid])
+    np.testing.assert_array_equal(b["subgoal_targets"][~valid], b["high_actor_targets"][~valid])
+
+
+def test_far_region_entries_skip_reentries() -> None:
+    """A re-entry of the region t last entered is never the target: 0 (z0) -> 2 (z0 again) -> 4 (z2)."""
+    from algorithms.common.transition_regions import extract_skeletons, far_region_entries
+
+    labels = np.array([0, 1, 0, 1, 2, 2])
+    ends = np.zeros(6, bool)
+    ends[-1] = True
+    skeleton = extract_skeletons(labels, np.array([True, False, True]), ends)
+    assert skeleton.entry_index.tolist() == [0, 2, 4]
+    index, valid = far_region_entries(skeleton, ends, 1)
+    assert index.tolist() == [4, 4, 4, 4, 5, 5] and valid.tolist() == [True] * 4 + [False] * 2
+
+
+def test_ti_weights() -> None:
+    adv, d = jnp.array([10.0, 10.0, -5.0, 400.0]), jnp.array([10, 40, 5, 40])
+    per_step = rdhrl.ti_weights(adv, d, config("rdhrl", ti_alpha=2.0))
+    np.testing.assert_allclose(per_step, np.minimum(np.exp(2.0 * np.array([1.0, 0.25, -1.0, 10.0])), 100.0), rtol=1e-5)
+    literal = rdhrl.ti_weights(adv, d, config("rdhrl", ti_weighting="beta-d", ti_alpha=0.9))
+    np.testing.assert_allclose(literal, np.minimum(np.exp(0.9 ** np.array([10, 40, 5, 40]) * np.array(adv)), 100.0),
+                               rtol=1e-5)
 
 
 # ---------------------------------------------------------------- each variant changes its piece
 
 
+REGION_STATES = np.array([[1.0, 1.0], [5.0, 5.0], [9.0, 9.0]], np.float32)  # three regions' representatives
+CENTERS = np.array([[1.0, 1.0], [5.0, 5.0], [9.0, 9.0], [15.0, 15.0]], np.float32)  # cluster 3 is no region
+SPEC = Spec(2, 2, {"region_states": REGION_STATES, "goal_dims": [0, 1], "cluster_centers": CENTERS,
+                   "region_class": np.array([0, 1, 2, -1], np.int32)})
+
+
 @functools.cache
 def _cached_state(name: str, overrides: tuple) -> object:
-    return rdhrl.init(jax.random.PRNGKey(0), Spec(2, 2), config(name, **dict(overrides)))
+    return rdhrl.init(jax.random.PRNGKey(0), SPEC, config(name, **dict(overrides)))
 
 
 def _state(name: str, **overrides) -> object:
@@ -200,18 +264,82 @@ def test_hp_never_calls_the_high_policy() -> None:
 
 
 def test_rdhrl_acts_towards_the_ti_target() -> None:
-    state = _state("rdhrl")
-    nets = rdhrl.state_networks(state)
-    g_ti = nets.ti.apply(state.params["ti"], OBS, GOALS)
-    np.testing.assert_allclose(act(state, OBS, GOALS, KEY, 0.0),
-                               act_towards(state, OBS, g_ti, jax.random.split(KEY)[1], 0.0), atol=1e-6)
+    k_act = jax.random.split(KEY)[1]
+    for head in ("absolute", "residual", "categorical"):
+        state = _state("rdhrl", ti_head=head, ti_hold_steps=0)
+        out = rdhrl.ti_head_output(state, state.params["ti"], OBS, GOALS)
+        g_ti = rdhrl.ti_prediction(state, out, GOALS)
+        if head == "residual":
+            np.testing.assert_allclose(g_ti, OBS + rdhrl.state_networks(state).ti.apply(state.params["ti"], OBS, GOALS))
+        if head == "categorical":
+            assert out.shape == (6, 4)  # three regions and g
+            g_ti = rdhrl.decision_target(state, OBS, GOALS, jax.random.split(KEY)[0], 0.0, rdhrl.region_of(state, OBS))
+        np.testing.assert_allclose(act(state, OBS, GOALS, KEY, 0.0), act_towards(state, OBS, g_ti, k_act, 0.0),
+                                   atol=1e-6)
     # the task goal replaces g^TI where V says it is within direct_goal_steps (untrained V ~ 0: 0 steps)
-    near = _state("rdhrl", direct_goal_steps=100)
+    near = _state("rdhrl", ti_head="residual", direct_goal_steps=100)
     target = jax.jit(rdhrl.decision_target)
     np.testing.assert_array_equal(target(near, OBS, GOALS, KEY, 0.0), GOALS)
     params = jax.tree.map(lambda x: x, near.params)  # V ~ -1000: far beyond 100 steps, so g^TI is kept
     params["value"]["params"]["heads"]["Dense_2"]["bias"] = jnp.full((2, 1), -1000.0)
-    np.testing.assert_allclose(target(near.replace(params=params), OBS, GOALS, KEY, 0.0), g_ti, atol=1e-6)
+    far = near.replace(params=params)
+    g_ti = rdhrl.ti_prediction(far, rdhrl.ti_head_output(far, params["ti"], OBS, GOALS), GOALS)
+    np.testing.assert_allclose(target(far, OBS, GOALS, KEY, 0.0), g_ti, atol=1e-6)
+
+
+def test_categorical_ti_chooses_a_region_or_the_goal() -> None:
+    state = _state("rdhrl", ti_head="categorical")
+    logits = jnp.array([[5.0, 0, 0, 0], [0, 0, 5.0, 0], [0, 0, 0, 5.0]])
+    goals = jnp.full((3, 2), 7.0)
+    np.testing.assert_array_equal(rdhrl.ti_prediction(state, logits, goals), [[1, 1], [9, 9], [7, 7]])
+    out = jax.jit(rdhrl.decision_target)(state, OBS, GOALS, KEY, 0.0)  # arg-max class at temperature 0
+    candidates = np.concatenate([REGION_STATES[None].repeat(6, 0), np.asarray(GOALS)[:, None]], axis=1)
+    assert all(any(np.allclose(o, c) for c in cs) for o, cs in zip(np.asarray(out), candidates))
+
+
+def test_categorical_ti_never_rechooses_the_last_region() -> None:
+    """Acting mirrors the region-h targets: the region the agent last entered is masked out."""
+    state = _state("rdhrl", ti_head="categorical", ti_hold_steps=0)
+    obs = jnp.array([[1.2, 0.9], [5.1, 5.0], [14.0, 15.0]])  # in regions 0 and 1, and in cluster 3 (no region)
+    np.testing.assert_array_equal(rdhrl.region_of(state, obs), [0, 1, -1])
+    goals = jnp.full((3, 2), 7.0)
+    memory = rdhrl.act_init(state, obs, goals)
+    memory["last_region"] = jnp.array([-1, -1, 2])  # the third row last entered region 2
+    _, memory, targets = rdhrl.act_step(state, memory, obs, goals, KEY, 0.0)
+    np.testing.assert_array_equal(memory["last_region"], [0, 1, 2])
+    for row, region in enumerate([0, 1, 2]):
+        assert not np.allclose(targets["g^TI"][row], REGION_STATES[region])
+
+
+def test_ti_target_is_held_until_the_hold_limit() -> None:
+    """ti_hold_steps = 3 (no reach test): g^TI is re-planned at steps 0, 3, 6 and kept in between,
+    although the observation moves every step; ti_hold_steps = 0 re-plans every step."""
+    step = jax.jit(rdhrl.act_step)
+    for hold, replans in ((3, [0, 3, 6]), (0, list(range(8)))):
+        state = _state("rdhrl", ti_head="residual", ti_hold_steps=hold, ti_reached_steps=0.0)
+        memory = jax.jit(rdhrl.act_init)(state, OBS, GOALS)
+        held = []
+        for t in range(8):
+            obs = OBS + t
+            _, memory, targets = step(state, memory, obs, GOALS, KEY, 0.0)
+            fresh = jax.jit(rdhrl.decision_target)(state, obs, GOALS, jax.random.split(KEY)[0], 0.0)
+            held.append(np.asarray(targets["g^TI"]))
+            if t in replans:
+                np.testing.assert_allclose(held[-1], fresh, atol=1e-6)
+            else:
+                np.testing.assert_array_equal(held[-1], held[-2])
+                assert not np.allclose(held[-1], fresh)
+
+
+def test_ti_target_is_replanned_once_reached() -> None:
+    """With holding, V saying g^TI is within ti_reached_steps re-plans at once (untrained V ~ 0 steps)."""
+    state = _state("rdhrl", ti_head="residual", ti_hold_steps=100, ti_reached_steps=1e9)
+    memory = rdhrl.act_init(state, OBS, GOALS)
+    _, memory, _ = rdhrl.act_step(state, memory, OBS, GOALS, KEY, 0.0)
+    _, memory, targets = rdhrl.act_step(state, memory, OBS + 1, GOALS, KEY, 0.0)
+    np.testing.assert_allclose(targets["g^TI"], rdhrl.decision_target(state, OBS + 1, GOALS, jax.random.split(KEY)[0],
+                                                                       0.0), atol=1e-6)
+    assert int(memory["age"].max()) == 1
 
 
 def test_rdhrl_ti_acts_like_hiql() -> None:
@@ -242,10 +370,10 @@ def test_advantage_sources(smoke_data) -> None:
     ds, prep = smoke_data
     # the variants differ only in their losses, so one rdhrl batch serves all three
     batch = sample(jax.random.PRNGKey(4), device_tables(ds, dict(prep.tables)), config("rdhrl", batch_size=32))
+    spec = Spec(ds.obs_dim, ds.action_dim, prep.info)  # TI classes = this prepare's regions
     for name, ti_reads_te in (("rdhrl", True), ("rdhrl-te", False)):
-        state = _state(name)
-        nets, cfg = rdhrl.state_networks(state), state.config
-        ti_loss = jax.jit(lambda p, b, nets=nets, cfg=cfg: rdhrl.ti_loss(p, nets, b, cfg)[0])
+        state = rdhrl.init(jax.random.PRNGKey(0), spec, config(name))
+        ti_loss = jax.jit(lambda p, b, state=state: rdhrl.ti_loss(p, state, b)[0])
         changed = abs(float(ti_loss(state.params, batch)) - float(ti_loss(_perturb(state, "te").params, batch)))
         assert (changed > 1e-6) == ti_reads_te, name
     state = _state("rdhrl-ti")
@@ -256,7 +384,7 @@ def test_advantage_sources(smoke_data) -> None:
 
 def test_variant_configs() -> None:
     base = config("rdhrl")
-    expected = {"rdhrl-tre": {"ti_target": "2H"}, "rdhrl-hp": {"use_high_policy": False},
+    expected = {"rdhrl-tre": {"ti_target": "2H", "ti_head": "residual"}, "rdhrl-hp": {"use_high_policy": False},
                 "rdhrl-te": {"ti_advantage": "value"}, "rdhrl-cu": {"cross_trajectory": False},
                 "rdhrl-ti": {"use_ti": False},
                 "rdhgcbc": {"low_alpha": 0.0, "high_alpha": 0.0, "rep_dim": None, "train_value": False,
@@ -266,7 +394,7 @@ def test_variant_configs() -> None:
     cpu = config("rdhrl", "cpu")
     assert cpu.batch_size == 128 and cpu.value_hidden_dims == (256, 256) and cpu.te_hidden_dims == (256, 256)
     with pytest.raises(HarnessError):
-        rdhrl.init(jax.random.PRNGKey(0), Spec(2, 2), config("rdhgcbc", ti_advantage="value"))
+        rdhrl.init(jax.random.PRNGKey(0), SPEC, config("rdhgcbc", ti_advantage="value"))
 
 
 # ---------------------------------------------------------------- training under the engine
@@ -323,4 +451,4 @@ def test_rdhrl_learns_pointmaze(data: str, margin: float, request: pytest.Fixtur
     after = evaluate(make_policy(algo, state)).score
     print(f"rdhrl on {data} (mid-range goals): {before:.0f}% -> {after:.0f}% after {LEARN_STEPS} steps")
     assert after >= before + margin, f"success {before:.0f}% -> {after:.0f}%"
-    assert metrics["ti_mse"] < 5.0  # TI predicts the next region entry (obs are xy, cells 4 units wide)
+    assert metrics["ti_beats_stay"] > 0.5  # g^TI is nearer the true target s_z than "stay at s" mostly

@@ -129,6 +129,7 @@ class AgentState:
     config: object = struct.field(pytree_node=False)
     obs_dim: int = struct.field(pytree_node=False)
     action_dim: int = struct.field(pytree_node=False)
+    constants: dict = struct.field(default_factory=dict)  # fixed arrays the plugin acts with (not trained)
 
 
 def apply_gradients(state: AgentState, grads: dict, lr: float, target_keys: Sequence[str], tau: float) -> AgentState:
@@ -142,7 +143,7 @@ def apply_gradients(state: AgentState, grads: dict, lr: float, target_keys: Sequ
 
 
 def new_state(params: dict, target_keys: Sequence[str], lr: float, config: object, obs_dim: int,
-              action_dim: int) -> AgentState:
+              action_dim: int, constants: dict | None = None) -> AgentState:
     return AgentState(
         params=params,
         target_params={k: jax.tree.map(jnp.copy, params[k]) for k in target_keys},  # own buffers
@@ -151,4 +152,5 @@ def new_state(params: dict, target_keys: Sequence[str], lr: float, config: objec
         config=config,
         obs_dim=obs_dim,
         action_dim=action_dim,
+        constants=constants or {},
     )

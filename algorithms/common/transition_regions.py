@@ -214,6 +214,54 @@ def extract_skeletons(labels: np.ndarray, region_mask: np.ndarray, episode_ends:
     )
 
 
+def far_region_entries(skeleton: Skeleton, episode_ends: np.ndarray, min_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """For every step t: the first entry step t' >= t + min_steps of t's own episode whose region
+    differs from the region t last entered (at or before t), and whether one exists.
+
+    This is the decision-level target of `ti_target="region-h"`: a transition region at least H
+    steps ahead, so g^TI is never nearer than pi^h's own horizon, and never a re-entry of the
+    region the agent is in (or just left). With no such entry the target is absent: the returned
+    index is then the episode's last step and the flag False; callers must mask, not use it.
+    """
+    episode_ends = np.asarray(episode_ends, dtype=bool)
+    n = len(episode_ends)
+    ends = np.flatnonzero(episode_ends)
+    steps = np.arange(n)
+    end_index = ends[np.searchsorted(ends, steps)]
+    start_index = np.concatenate([[0], ends[:-1] + 1])[np.searchsorted(ends, steps)]
+    entries, regions = skeleton.entry_index.astype(np.int64), skeleton.entry_region.astype(np.int64)
+    e = len(entries)
+    if e == 0:
+        return end_index.astype(np.int32), np.zeros(n, bool)
+    # next_diff[j]: the first j' > j whose region differs from entry j's (e if none)
+    run_start = np.flatnonzero(np.concatenate([[True], regions[1:] != regions[:-1]]))
+    run_of = np.cumsum(np.concatenate([[True], regions[1:] != regions[:-1]])) - 1
+    next_run = np.append(run_start, e)[run_of + 1]
+    # the region t last entered within its episode (-1 if none yet)
+    last = np.searchsorted(entries, steps, side="right") - 1
+    has_last = (last >= 0) & (entries[np.maximum(last, 0)] >= start_index)
+    current = np.where(has_last, regions[np.maximum(last, 0)], -1)
+    j = np.searchsorted(entries, steps + min_steps, side="left")
+    j_safe = np.minimum(j, e - 1)
+    cand = np.where(regions[j_safe] != current, j_safe, next_run[j_safe])
+    valid = (j < e) & (cand < e)
+    cand_safe = np.minimum(cand, e - 1)
+    valid &= entries[cand_safe] <= end_index
+    return np.where(valid, entries[cand_safe], end_index).astype(np.int32), valid
+
+
+def region_medoids(features: np.ndarray, skeleton: Skeleton, regions: np.ndarray) -> np.ndarray:
+    """For each region in `regions`: the dataset index of its entry state nearest (in `features`)
+    to the mean of its entry states, a real state that stands for the region (categorical TI)."""
+    features = np.asarray(features, dtype=np.float64)
+    out = np.empty(len(regions), np.int32)
+    for k, r in enumerate(regions):
+        idx = skeleton.entry_index[skeleton.entry_region == r]
+        f = features[idx]
+        out[k] = idx[int(np.argmin(np.square(f - f.mean(0)).sum(1)))]
+    return out
+
+
 @dataclass(frozen=True)
 class RegionIndex:
     """Entry states of every region, for the cross-trajectory TE target s_{t_2} in z_2 of Eq. (8).
@@ -253,10 +301,12 @@ def plot_regions(
     offset: float = 4.0,
     max_points: int | None = 200_000,
     seed: int = 0,
+    representatives: np.ndarray | None = None,
 ) -> list[Path]:
     """Figure 4 style plot: states coloured by cluster, transition regions Z drawn bigger with black
     edges and labelled with their cluster id, maze walls (maze_map == 1) as grey squares of side
-    `maze_unit` centred at (j * maze_unit - offset, i * maze_unit - offset).
+    `maze_unit` centred at (j * maze_unit - offset, i * maze_unit - offset), and the
+    `representatives` (one xy per region), if given, as red stars.
 
     At most `max_points` states (seeded subsample) are drawn. Writes `path` with suffix .png, and
     also `path` itself when it ends with .pdf; returns the written paths.
@@ -306,6 +356,10 @@ def plot_regions(
         if len(members):
             cx, cy = members[:, :2].mean(axis=0)
             ax.annotate(str(r), (cx, cy), ha="center", va="center", fontsize=7, fontweight="bold")
+    if representatives is not None:  # one real entry state per region (the categorical TI's g^TI)
+        ax.scatter(representatives[:, 0], representatives[:, 1], marker="*", s=120, c="red", edgecolors="black",
+                   linewidths=0.5, zorder=5, label="region representative")
+        ax.legend(loc="upper right", fontsize=7)
     ax.set_aspect("equal")
     ax.set_title(f"{int(region_mask.sum())} transition regions of {len(region_mask)} clusters")
 

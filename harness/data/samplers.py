@@ -135,6 +135,8 @@ def hierarchical_targets(key: jax.Array, idx: jax.Array, tables: Tables, cfg: Go
         "low_actor_goals": obs[low_goal],
         "high_actor_goals": obs[high_goal],
         "high_actor_targets": obs[high_target],
+        "high_actor_goal_index": high_goal,
+        "high_actor_random": pick_random,
     }
 
 

@@ -35,6 +35,15 @@ def draw_maze_walls(ax: object, maze_map: object, unit: float = 4.0, offset: flo
                                facecolor="0.6", edgecolor="none"))
 
 
+def in_wall(xy: np.ndarray, maze_map: object, unit: float = 4.0, offset: float = 4.0) -> np.ndarray:
+    """Whether each xy lies in a wall cell (or outside the map), with draw_maze_walls' cell layout."""
+    walls = np.asarray(maze_map)
+    ij = np.floor((np.asarray(xy)[..., ::-1] + offset) / unit + 0.5).astype(int)
+    inside = (ij >= 0).all(-1) & (ij[..., 0] < walls.shape[0]) & (ij[..., 1] < walls.shape[1])
+    clipped = np.clip(ij, 0, np.array(walls.shape) - 1)
+    return ~inside | (walls[clipped[..., 0], clipped[..., 1]] == 1)
+
+
 def plot_dataset(dataset: GoalDataset, out: Path, max_episodes: int = 200, seed: int = 0) -> Path:
     """Maze walls and the xy (first two goal dims) of up to `max_episodes` trajectories."""
     import matplotlib
@@ -60,30 +69,3 @@ def plot_dataset(dataset: GoalDataset, out: Path, max_episodes: int = 200, seed:
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120, bbox_inches="tight")
     return out
-
-
-def regions_report(dataset: GoalDataset, out: Path, n_clusters: str, min_future_clusters: int, seed: int) -> str:
-    """Cluster the goal-space states (Eq. 5), compute FDI (Eq. 6), draw Z as in the paper's Fig. 4."""
-    from algorithms.common import transition_regions as tre
-
-    features = dataset.goals(dataset.observations)
-    lines = []
-    if n_clusters == "auto":
-        candidates = [10, 20, 30, 40, 50, 60, 70, 80, 90, 100]
-        n, wcss = tre.choose_n_clusters(features, candidates, seed)
-        lines.append("WCSS curve: " + ", ".join(f"N={c}: {w:.4g}" for c, w in zip(candidates, wcss)))
-    else:
-        n = int(n_clusters)
-    clustering = tre.cluster_states(features, n, seed)
-    fdi = tre.future_diversity_index(clustering.labels, dataset.episode_ends, n)
-    mask = tre.transition_region_mask(fdi, n, min_future_clusters)
-    counts = np.rint(fdi * n + 2).astype(int)
-    hist = {int(k): int(v) for k, v in zip(*np.unique(counts, return_counts=True))}
-    tre.plot_regions(features[:, :2], clustering.labels, mask, dataset.meta.get("maze_map"), out,
-                     dataset.meta.get("maze_unit", 4.0), dataset.meta.get("maze_offset", 4.0))
-    lines += [
-        f"N = {n} clusters, |Z| = {int(mask.sum())} transition regions (FDI*N+2 >= {min_future_clusters})",
-        "future clusters per cluster (FDI*N+2): " + ", ".join(f"{k}: {v}" for k, v in hist.items()),
-        f"wrote {out}",
-    ]
-    return "\n".join(lines)

@@ -1,0 +1,158 @@
+"""`harness rollouts`: replay evaluation episodes of a saved checkpoint and draw what the agent did.
+
+For each episode: the maze, the agent's path (coloured by time), start and goal, and every
+intermediate target the policy reports through the plugin's `act_step` hook (RD-HRL: g^TI,
+paper Fig. 5/6), drawn where the agent was heading at each step. The episodes are the cell's own
+evaluation episodes at that step (same env seeds), so a figure shows exactly what a row measured.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import jax
+import numpy as np
+
+from harness.data.views import draw_maze_walls, in_wall
+from harness.cell import Budget
+from harness.errors import HarnessError
+from harness.evaluate import episode_seed, rollout
+from harness.registry import get_algorithm, get_suite
+from harness.results import Cell, ResultsStore
+from harness.train import load_checkpoint, make_policy
+
+STALL_WINDOW = 200  # steps over which a position std of ~0 means the agent is stuck
+
+
+@dataclass
+class Episode:
+    task: str
+    xy: np.ndarray  # (T, 2) positions, one per step before acting
+    goal_xy: np.ndarray  # (2,)
+    targets: dict[str, np.ndarray]  # name -> (T, 2)
+    success_step: int | None
+
+    def summary(self, maze: dict[str, Any] | None) -> str:
+        tail = self.xy[-STALL_WINDOW:]
+        parts = [f"{self.task}: " + (f"success at step {self.success_step}" if self.success_step is not None
+                                     else f"failed after {len(self.xy)} steps"),
+                 f"final distance {np.linalg.norm(self.xy[-1] - self.goal_xy):.2f}",
+                 f"position std over the last {len(tail)} steps {tail.std(0).max():.2f}"]
+        for name, t in self.targets.items():
+            distinct = len(np.unique(np.round(t, 2), axis=0))
+            text = f"{name}: {distinct} distinct"
+            if maze is not None:
+                text += f", {in_wall(t, maze['maze_map'], maze['unit'], maze['offset']).mean():.0%} in walls"
+            parts.append(text)
+        return "; ".join(parts)
+
+
+def load_cell(run_dir: Path, cell_id: str) -> tuple[Cell, Budget]:
+    """The cell and the budget the grid recorded for it in the run's manifest."""
+    manifest = run_dir / "manifest.json"
+    if not manifest.exists():
+        raise HarnessError(f"{run_dir} is not a run directory (no manifest.json)")
+    cells: dict[str, Any] = json.loads(manifest.read_text()).get("cells", {})
+    resumes = run_dir / "manifest-resumes.jsonl"
+    if resumes.exists():
+        for line in resumes.read_text().splitlines():
+            cells.update(json.loads(line).get("cells", {}))
+    if cell_id not in cells:
+        raise HarnessError(f"no cell {cell_id!r} in {run_dir}; cells: {', '.join(sorted(cells))}")
+    raw = cells[cell_id]["cell"]
+    return Cell(**{**raw, "overrides": tuple(tuple(kv) for kv in raw["overrides"])}), Budget(**cells[cell_id]["budget"])
+
+
+def load_state(store: ResultsStore, cell: Cell, step: int | None) -> tuple[Any, int]:
+    steps = store.checkpoint_steps(cell.cell_id)
+    if step is None:
+        found = load_checkpoint(store.checkpoint_path(cell))
+    else:
+        if step not in steps:
+            raise HarnessError(f"no checkpoint of {cell.cell_id} at step {step}; saved steps: "
+                               f"{', '.join(map(str, steps)) or 'none'}")
+        found = load_checkpoint(store.step_checkpoint_path(cell.cell_id, step))
+    if found is None:
+        raise HarnessError(f"{cell.cell_id} has no checkpoint in {store.root}; it has not trained yet")
+    state, _, saved_step = found
+    return state, saved_step
+
+
+def record_episodes(cell: Cell, budget: Budget, state: Any, step: int, episodes: int) -> list[Episode]:
+    """Replay `episodes` evaluation episodes of `cell` at `step` (round-robin over the evaluation
+    tasks, with the env seeds its evaluation at that step used)."""
+    suite, algo = get_suite(cell.suite), get_algorithm(cell.algo)
+    dataset = suite.dataset(cell.task, cell.profile)
+    dims = list(dataset.goal_index[:2])
+    tasks = suite.eval_tasks(cell.task)
+    plan = [(k % len(tasks), k // len(tasks)) for k in range(episodes)]
+    evaluation = budget.eval_steps().index(step) if step in budget.eval_steps() else 0
+    seeds = [episode_seed(cell.seed, i, e, evaluation) for i, e in plan]
+    envs = [suite.make_env(cell.task) for _ in plan]
+    frames: list[tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]] = []
+    policy = make_policy(algo, state)
+    goals = np.stack([env.reset(tasks[i], s)[1] for env, (i, _), s in zip(envs, plan, seeds)])
+    rollout(policy, envs, [tasks[i] for i, _ in plan], seeds, jax.random.PRNGKey(seeds[0]),
+            recorder=lambda obs, targets, done: frames.append((obs, targets, done)))
+    out = []
+    for k, (i, _) in enumerate(plan):
+        alive = [f for f in frames if not f[2][k]]
+        xy = np.stack([f[0][k, dims] for f in alive])
+        targets = {name: np.stack([f[1][name][k, dims] for f in alive]) for name in (alive[0][1] if alive else {})}
+        success = len(alive) if len(alive) < len(frames) else None
+        out.append(Episode(tasks[i].name, xy, goals[k, dims], targets, success))
+    return out
+
+
+def plot_episodes(episodes: list[Episode], maze: dict[str, Any] | None, title: str, out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    cols = min(len(episodes), 3)
+    rows = -(-len(episodes) // cols)
+    fig = Figure(figsize=(5 * cols, 4.6 * rows))
+    markers = ["x", "+", "1", "2"]
+    for k, ep in enumerate(episodes):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        if maze is not None:
+            draw_maze_walls(ax, maze["maze_map"], maze["unit"], maze["offset"])
+        t = np.arange(len(ep.xy))
+        ax.scatter(ep.xy[:, 0], ep.xy[:, 1], c=t, cmap="viridis", s=3, zorder=3)
+        for (name, target), marker in zip(ep.targets.items(), markers):
+            changed = np.concatenate([[True], np.any(np.abs(np.diff(target, axis=0)) > 1e-4, axis=1)])
+            ax.scatter(target[changed, 0], target[changed, 1], c=t[changed], cmap="plasma", marker=marker, s=40,
+                       zorder=4, label=f"{name} (colour = step)")
+            for j in np.linspace(0, len(t) - 1, 12).astype(int):
+                ax.plot([ep.xy[j, 0], target[j, 0]], [ep.xy[j, 1], target[j, 1]], color="0.3", lw=0.5, zorder=2)
+        ax.scatter(*ep.xy[0], marker="o", s=90, c="green", edgecolors="black", zorder=5, label="start")
+        ax.scatter(*ep.goal_xy, marker="*", s=220, c="gold", edgecolors="black", zorder=5, label="goal")
+        verdict = f"success at {ep.success_step}" if ep.success_step is not None else "failed"
+        ax.set_title(f"{ep.task}: {verdict}", color="green" if ep.success_step is not None else "red", fontsize=10)
+        ax.set_aspect("equal")
+        if k == 0:
+            ax.legend(loc="lower right", fontsize=7)
+    fig.suptitle(title, fontsize=11)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    return out
+
+
+def rollouts_report(run_dir: Path, cell_id: str, step: int | None, episodes: int, out: Path) -> str:
+    """Replay and draw `episodes` evaluation episodes of a cell's checkpoint; one summary line each."""
+    if episodes < 1:
+        raise HarnessError(f"--episodes must be at least 1, got {episodes}")
+    cell, budget = load_cell(run_dir, cell_id)
+    state, saved_step = load_state(ResultsStore(run_dir), cell, step)
+    recorded = record_episodes(cell, budget, state, saved_step, episodes)
+    meta = get_suite(cell.suite).dataset(cell.task, cell.profile).meta
+    maze = ({"maze_map": meta["maze_map"], "unit": meta.get("maze_unit", 4.0), "offset": meta.get("maze_offset", 4.0)}
+            if meta.get("maze_map") is not None else None)
+    plot_episodes(recorded, maze, f"{cell_id} at step {saved_step}", out)
+    lines = [ep.summary(maze) for ep in recorded]
+    return "\n".join([*lines, f"{sum(e.success_step is not None for e in recorded)}/{len(recorded)} succeeded; "
+                                f"wrote {out}"])
