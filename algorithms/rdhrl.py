@@ -3,48 +3,61 @@ Tasks") and its ablations, one code path built on `algorithms.hiql`; every varia
 
 The reliability-driven decision mechanism is added to HIQL:
   TRE (offline, `prepare`, Eq. 5-6): K-Means blocks of the states, transition regions Z by FDI,
-      the skeleton tau_hat of every trajectory and the CSR index of region entry states.
+      the skeleton tau_hat of every trajectory, the CSR index of region entry states, the TI
+      targets of every step and one representative entry state per region.
   TE (Eq. 8-9): a twin goal value TE(s, g) updated only between consecutive region entries
       s_{t1} in z_i -> s_{t2} in z_{i+1}, where s_{t2} is any trajectory's entry state of z_{i+1}
       (cross-trajectory backup), discount gamma^d and the reward of reaching g on [t1, t2'] (Eq. 9).
-  TI (Eq. 10): a Gaussian head TI(g^TI | s, g) over the raw observation, AWR-trained to predict the
-      own trajectory's next region entry s_z with weight exp(beta^d * A^TI), A^TI from TE.
+  TI (Eq. 10): TI(g^TI | s, g), AWR-trained on the own trajectory's region entry s_z with a weight
+      from A^TI = TE(s_z, g) - TE(s_t, g).
   pi^h (Eq. 3 with g := s_z), pi^l (Eq. 4) and V (Eq. 11) are HIQL's (hiql.actor_losses / value_loss).
-Acting (Eq. 7, Algorithm 2): g^TI = TI(s, g), g^h = pi^h(s, g^TI), a = pi^l(s, g^h), re-planned
-every step.
+Acting (Eq. 7, Algorithm 2): g^TI = TI(s, g), g^h = pi^h(s, g^TI), a = pi^l(s, g^h).
 
 Variants (Section 4.3, App. G.3, G.7), all `RDHRLConfig` fields:
-  rdhrl-tre  ti_target="2H"          TI learns s_{min(t+2H, end)} instead of the next region entry
+  rdhrl-paper  Eq. 10 / Eq. 9 read literally (see "decision-level target" below)
+  rdhrl-tre  ti_target="2H"          TI learns s_{min(t+2H, end)} instead of a region entry
   rdhrl-hp   use_high_policy=False   no pi^h at acting time: pi^l receives phi(s, g^TI)
   rdhrl-te   ti_advantage="value"    A^TI = V(s_z, g) - V(s_t, g) instead of TE (TE still trained, unused)
   rdhrl-cu   cross_trajectory=False  TE bootstraps from the own trajectory's entry s_{t2'} only
   rdhrl-ti   use_ti=False            no TI; pi^h trained on HIQL's goals with A^h from TE; acts as HIQL
   rdhgcbc    HGCBC's config (no V, BC temperatures 0, pi^h over raw states) + TI/TE
 
-Choices where the paper is silent (all documented config options):
+The decision-level target (the paper leaves its details open; each is a field, so the literal
+reading, `rdhrl-paper`, stays runnable and every choice sweepable; reports/rdhrl-diagnosis.md
+has the measurements behind the defaults):
+  * ti_target: "next-entry" (literal) = the next region entry strictly after t, the episode's last
+    state where there is none; "region-h" (default) = the first entry, at least H steps ahead, of
+    a region other than the one t last entered (far_region_entries), so g^TI is never nearer than
+    pi^h's own horizon (Sec. 4.4: g^TI is "more long-term than g^h") and never a re-entry; a step
+    without one has no target: it is masked out of the TI loss, and pi^h trains on HIQL's pair.
+  * ti_goal_clip (default on): where the high-level goal g lies on the own trajectory before s_z,
+    the target is g itself, as HIQL's pi^h target is s_{min(t+H, g)}; TI thus learns to hand g
+    to pi^h near the goal, and no near-goal switch is needed (direct_goal_steps = 0).
+  * ti_head: "absolute" (literal) = a unit-std Gaussian over s_z; "residual" (default) = the same
+    around s + Delta(s, g); "categorical" = a softmax over Z + {g} ("TI selects z in Z"), whose
+    choice is that region's representative entry state (region_medoids) or g.
+  * ti_weighting: "beta-d" (literal) = exp(beta^d A^TI) (beta = ti_alpha, beta^d capped at
+    TI_TEMPERATURE_CAP); "per-step" (default) = exp(ti_alpha A^TI / d), the advantage per step of
+    the macro-step, so near and far right-way targets are weighed alike. Both clip at 100 (HIQL).
+  * Acting holds g^TI (App. E, Fig. 5: a new target once the old one is reached): it is re-planned
+    after ti_hold_steps (None = H; which also ends a stall) or once V says it is within
+    ti_reached_steps; ti_hold_steps = 0 re-plans every step. The categorical head never re-chooses
+    the region the agent last entered. direct_goal_steps > 0 restores a V-based near-goal switch.
+
+Other choices where the paper is silent:
   * TE start states s_{t1}: region ENTRY steps that have a next entry on their own trajectory
     (uniform over them); s_{t2} a uniform entry state of z_{i+1} = c_{s_{t2'}} from any trajectory.
   * TE goals: HIQL's value-goal mixture relative to t1 (current / geometric future / random).
   * TE rewards (`te_reward`): "negative" (default) is HIQL's -1 per step summed over the macro-step,
     r = -(1 - gamma^k) / (1 - gamma) with k = steps until g is reached on [t1, t2'] (then the
-    backup stops) or k = d; TE then lives on V's scale, so A^TI with beta = 1 gives AWR weights as
-    selective as HIQL's. "paper" is Eq. 9 literally, r in {0, 1}: TE in [0, 1] makes A^TI ~ 1e-2 and
-    exp(beta^d A^TI) ~ 1, i.e. TI degenerates into behaviour cloning of the next region entry
-    (measured on pointmaze-medium-navigate, cpu profile, 3 seeds: 6/10% success vs HIQL's 60%).
-    Eq. 8 writes an L2 norm; like the issue asks
-    we use HIQL's machinery for V instead: IQL expectile loss (`te_expectile`) on the twin TE, the
-    min of the twin target TE for the target and a Polyak target network (tau as HIQL).
-  * beta^d of Eq. 10 is taken literally (ti_alpha ** d, so beta = 1 gives weight exp(A^TI)); the
-    power is capped at TI_TEMPERATURE_CAP so beta > 1 cannot overflow, and the weight is clipped
-    at 100 as HIQL's AWR weights.
+    backup stops) or k = d, so TE lives on V's scale; "paper" is Eq. 9 literally, r in {0, 1}, which
+    puts TE in [0, 1] and makes A^TI tiny, so exp(beta^d A^TI) ~ 1. Eq. 8 writes an L2 norm; we use
+    HIQL's machinery instead: IQL expectile loss (`te_expectile`) on the twin TE, the min of the
+    twin target TE for the target and a Polyak target network (tau as HIQL).
   * TI goals are HIQL's high-level goals (future state of the trajectory, or random w.p.
-    high_p_randomgoal); TI targets the next entry strictly after t (the trajectory end if none).
-  * pi^h target for goal s_z: s_{min(t+H, z)} (HIQL's min(t+H, goal) rule).
-  * `direct_goal_steps` (acting): when V(s, g) says g is at most that many steps away, g itself
-    replaces g^TI (TI is trained to look past the goal, towards the next region entry, so near the
-    goal it would lead away). HIQL's V with -1 rewards is V = -(1 - gamma^k) / (1 - gamma), so
-    k = log(1 + (1 - gamma) V) / log(gamma); without V (RD-HGCBC) TE = gamma^k gives
-    k = log(TE) / log(gamma). None = 2 * waysteps, 0 = always use g^TI (the paper's Eq. 7).
+    high_p_randomgoal); pi^h's target for the goal s_z is s_{min(t+H, z)}.
+  * direct_goal_steps: V = -(1 - gamma^k) / (1 - gamma) gives k = log(1 + (1 - gamma) V) / log(gamma);
+    without V (RD-HGCBC) TE = gamma^k gives k = log(TE) / log(gamma).
   * RD-HRL-HP still trains pi^h (it is simply not called when acting), so the variant changes
     only the acting path.
 """
@@ -62,11 +75,11 @@ import numpy as np
 
 from algorithms import hiql
 from algorithms.common.networks import (
+    AWR_WEIGHT_CLIP,
     AgentState,
     GaussianHead,
     GoalValue,
     apply_gradients,
-    AWR_WEIGHT_CLIP,
     awr_weights,
     gaussian_log_prob,
     gaussian_sample,

@@ -16,8 +16,8 @@ from typing import Any
 import jax
 import numpy as np
 
-from harness.data.views import draw_maze_walls, in_wall
 from harness.cell import Budget
+from harness.data.views import draw_maze_walls, in_wall
 from harness.errors import HarnessError
 from harness.evaluate import episode_seed, rollout
 from harness.registry import get_algorithm, get_suite

@@ -44,6 +44,43 @@ def test_data_commands(tmp_path: Path, session_home: Path) -> None:
     assert regions.returncode == 0 and "N = 30 clusters" in regions.stdout and (tmp_path / "regions.png").exists()
 
 
+def test_regions_are_the_regions_training_uses(tmp_path: Path, session_home: Path) -> None:
+    """`data regions` runs the same prepare with the same per-task settings as `harness run`."""
+    from harness.cell import prepare, resolve_config
+    from harness.registry import get_algorithm, get_suite
+    from harness.results import Cell
+
+    task = "pointmaze-medium-stitch"
+    proc = harness("data", "regions", task, "--profile", "smoke", "--out", str(tmp_path / "r.png"))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    config = resolve_config(Cell("pointmaze", task, "rdhrl", 0, "smoke"))
+    info = prepare(get_algorithm("rdhrl"), get_suite("pointmaze").dataset(task, "smoke"), config).info
+    assert config.n_clusters == 20 and config.min_future_clusters == 4  # the suite's, not the paper's 60 / 3
+    assert f"N = 20 clusters, |Z| = {info['n_regions']} transition regions (FDI*N+2 >= 4)" in proc.stdout
+    bad = harness("data", "regions", task, "--profile", "smoke", "--set", "n_clusterz=3", "--out", str(tmp_path / "x"))
+    assert bad.returncode == 2 and "has no config field 'n_clusterz'" in bad.stderr
+
+
+def test_rollouts_draws_a_smoke_checkpoint(tmp_path: Path, session_home: Path) -> None:
+    """`harness rollouts` replays a saved cell's evaluation episodes with its g^TI drawn over time."""
+    out = tmp_path / "run"
+    proc = harness("run", "--tasks", "pointmaze-medium-navigate", "--algos", "rdhrl", "--seeds", "1",
+                   "--out", str(out), *SMOKE)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    cell = "pointmaze-medium-navigate__rdhrl__seed0"
+    assert sorted(p.name for p in (out / "checkpoints" / cell).iterdir()) == ["step-100.pkl", "step-200.pkl"]
+    fig = tmp_path / "rollouts.png"
+    ro = harness("rollouts", str(out), "--cell", cell, "--step", "100", "--episodes", "2", "--out", str(fig))
+    assert ro.returncode == 0, ro.stderr[-2000:]
+    lines = ro.stdout.splitlines()
+    assert lines[0].startswith("task1: ") and lines[1].startswith("task2: ") and "g^TI:" in lines[0]
+    assert lines[-1].endswith(f"succeeded; wrote {fig}") and fig.stat().st_size > 20_000
+    missing = harness("rollouts", str(out), "--cell", cell, "--step", "150", "--out", str(fig))
+    assert missing.returncode == 2 and "saved steps: 100, 200" in missing.stderr
+    unknown = harness("rollouts", str(out), "--cell", "nope", "--out", str(fig))
+    assert unknown.returncode == 2 and len(unknown.stderr.strip().splitlines()) == 1
+
+
 @pytest.mark.parametrize("args, expected", [
     (["data", "info", "pointmaze-tiny-navigate"], "unknown task 'pointmaze-tiny-navigate'; valid choices:"),
     (["list", "tasks", "--suite", "nosuch"], "unknown suite 'nosuch'; valid choices:"),

@@ -530,3 +530,23 @@ def test_calvin_convert_command_needs_opt_in(homes: Path) -> None:
     done = subprocess.run([*base, "--allow-pickle"], capture_output=True, text=True, cwd=REPO, timeout=60)
     assert done.returncode == 0, done.stderr
     assert "2 episodes" in done.stdout and (homes / "c.npz").is_file()
+
+
+def test_family_settings_reach_the_whole_family() -> None:
+    """A row for the hierarchical family reaches HIQL, HGCBC, every RD-HRL variant and RD-HGCBC."""
+    from harness.registry import algorithms
+    from suites.pointmaze import SUITE as POINT
+    from suites.settings import in_family
+
+    family = [n for n in algorithms() if in_family(n, "hierarchical")]
+    assert {"hiql", "hgcbc", "rdhrl", "rdhrl-paper", "rdhrl-tre", "rdhrl-ti", "rdhgcbc"} <= set(family)
+    assert not in_family("gcbc", "hierarchical") and not in_family("gciql", "hierarchical")
+    for name in family:
+        assert A.SUITE.algo_overrides("antmaze-ultra-play", name)["waysteps"] == 50, name
+        stitch = POINT.algo_overrides("pointmaze-large-stitch", name)
+        assert stitch["high_p_randomgoal"] == 0.5 and POINT.algo_overrides("pointmaze-large-navigate", name)[
+            "high_p_randomgoal"] == 0.0
+        awr = in_family(name, "hierarchical-awr")
+        assert (stitch.get("high_alpha") == 3.0) == awr == (name not in ("hgcbc", "rdhgcbc")), name
+    assert POINT.algo_overrides("pointmaze-giant-stitch", "rdhrl-cu")["discount"] == 0.995
+    assert POINT.algo_overrides("pointmaze-medium-stitch", "gcbc") == {}
