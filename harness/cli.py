@@ -122,7 +122,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     text = render_report([Path(d) for d in args.dirs], fmt=args.format, preset=args.preset, mode=args.mode,
                          rows_axis=args.rows, reference=args.reference,
-                         plots_dir=Path(args.plots) if args.plots else None)
+                         plots_dir=Path(args.plots) if args.plots else None, metrics=_csv(args.metrics or ""))
     if args.output:
         Path(args.output).write_text(text)
         print(f"wrote {args.output}")
@@ -190,7 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="tables (Markdown/LaTeX/CSV), statistics and plots from run dirs")
     rep.add_argument("dirs", nargs="+")
     rep.add_argument("--format", default="markdown", choices=["markdown", "latex", "csv"])
-    rep.add_argument("--preset", default="main", help="main | ablation | sweep | hgcbc")
+    rep.add_argument("--preset", default="main", help="main | ablation | sweep | hgcbc | diagnosis")
+    rep.add_argument("--metrics", help="comma-separated training metrics to tabulate (e.g. ti_error,ti_beats_stay)")
     rep.add_argument("--mode", default="final", choices=["final", "best"])
     rep.add_argument("--rows", default="task", choices=["task", "algo"])
     rep.add_argument("--reference", choices=["paper"])

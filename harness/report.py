@@ -52,6 +52,7 @@ PRESETS: dict[str, list[str] | None] = {
     "main": ["gcbc", "gciql", "hgcbc", "hiql", "rdhrl"],
     "ablation": ["hiql", "rdhrl-tre", "rdhrl-hp", "rdhrl-te", "rdhrl-cu", "rdhrl"],
     "hgcbc": ["hgcbc", "rdhgcbc"],
+    "diagnosis": ["hiql", "rdhrl-paper", "rdhrl"],  # RD-HRL's decision-level target choices (not a paper table)
     "sweep": None,
 }
 # Our algorithm names -> the paper's (also the column names of harness/reference/rdhrl_paper.json).
@@ -61,6 +62,7 @@ DISPLAY_NAMES: dict[str, str] = {
     "hiql": "HIQL",
     "hgcbc": "HGCBC",
     "rdhrl": "RD-HRL",
+    "rdhrl-paper": "RD-HRL (literal)",
     "rdhrl-tre": "RD-HRL-TRE",
     "rdhrl-hp": "RD-HRL-HP",
     "rdhrl-te": "RD-HRL-TE",
@@ -73,6 +75,7 @@ PAPER_TABLES: dict[str, tuple[str, ...]] = {
     "main": ("table1", "table6", "table10"),
     "ablation": ("table2", "table1"),
     "hgcbc": ("table10",),
+    "diagnosis": (),
     "sweep": ("table8",),
 }
 # (algo, override key) -> the paper's name of that parameter in its sweep table (Table 8: "N = 60").
@@ -82,6 +85,7 @@ COMPARISONS: dict[str, tuple[str, str]] = {
     "main": ("rdhrl", "hiql"),
     "ablation": ("rdhrl", "hiql"),
     "hgcbc": ("rdhgcbc", "hgcbc"),
+    "diagnosis": ("rdhrl", "hiql"),
 }
 REFERENCE_PATH = Path(__file__).parent / "reference" / "rdhrl_paper.json"
 
@@ -898,6 +902,27 @@ def _preset_algos(preset: str, scores: pd.DataFrame) -> tuple[str, list[str]]:
     return name, swept
 
 
+def metrics_grid(rows: pd.DataFrame, algos: Sequence[str], metrics: Sequence[str],
+                 names: Mapping[str, str] = DISPLAY_NAMES) -> tuple[str, list[str], list[list[str]]]:
+    """(caption, header, body) of the training metrics logged with each cell's final evaluation
+    (the mean over the last chunk of updates): mean ± std over seeds per (task, column)."""
+    final = rows[rows["final"].astype(bool) & rows["algo"].isin(algos)]
+    missing = [m for m in metrics if f"metric/{m}" not in final.columns]
+    if missing:
+        known = sorted(c.removeprefix("metric/") for c in rows.columns if c.startswith("metric/"))
+        raise HarnessError(f"no training metric {', '.join(missing)} in these rows; logged: {', '.join(known)}")
+    body = []
+    for (task, algo, overrides), group in final.groupby(["task", "algo", "overrides"], sort=True):
+        cells = []
+        for m in metrics:
+            values = group[f"metric/{m}"].dropna()
+            cells.append("–" if values.empty else f"{values.mean():.3g} ± {values.std(ddof=1) if len(values) > 1 else 0:.2g}")
+        body.append([task, display_label(column_key(algo, overrides), names), str(len(group)), *cells])
+    caption = ("Training metrics at the final evaluation (mean of the last chunk of updates), mean ± std over "
+               "seeds.")
+    return caption, ["task", "algorithm", "seeds", *metrics], body
+
+
 def render_report(
     dirs: Iterable[Path | str],
     fmt: str = "markdown",
@@ -910,12 +935,14 @@ def render_report(
     names: Mapping[str, str] = DISPLAY_NAMES,
     columns: Sequence[str] | None = None,
     reps: int = 2000,
+    metrics: Sequence[str] = (),
 ) -> str:
     """The report of run dirs: the preset's table (+ published columns with reference="paper"), and for
     markdown/latex the rliable statistics (stats=True); plots to `plots_dir` (PNG and PDF) when given.
 
     preset: main, ablation, hgcbc, or sweep / sweep:ALGO (the columns are one algorithm's overrides);
-    `columns` replaces the preset's algorithms and their order; `names` maps algorithms to shown names.
+    `columns` replaces the preset's algorithms and their order; `names` maps algorithms to shown names;
+    `metrics` adds a table of those training metrics (e.g. RD-HRL's ti_error) at the final evaluation.
     csv returns the table only. Raises HarnessError for no results, an unknown preset, format or mode."""
     _check(fmt, FORMATS, "format")
     _check(mode, MODES, "mode")
@@ -947,6 +974,8 @@ def render_report(
     grids, intervals = (
         _stats_grids(clean, keys, COMPARISONS.get(preset_name), names, reps) if want_stats else ([], None)
     )
+    if metrics and fmt != "csv":
+        grids = [*grids, metrics_grid(rows, algos, metrics, names)]
     written: list[Path] = []
     if plots_dir is not None:
         written += plot_learning_curves(rows[rows["algo"].isin(algos)], plots_dir, names)

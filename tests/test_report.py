@@ -346,3 +346,17 @@ def test_columns_and_names_are_configurable(run_dir: Path) -> None:
     text = report.render_report([run_dir], columns=["rdhrl", "gcbc"], names=names, stats=False)
     assert "| task | Ours | GCBC |" in text and "HIQL" not in text
     assert "| task | gcbc | hiql | rdhrl |" in report.render_report([run_dir], names={}, stats=False)
+
+
+def test_metrics_grid_tabulates_final_training_metrics() -> None:
+    import pandas as pd
+
+    from harness.report import metrics_grid
+
+    rows = pd.DataFrame({"task": ["t"] * 4, "algo": ["rdhrl"] * 4, "overrides": ["", "", "", "x=1"],
+                         "final": [True, True, False, True], "metric/ti_error": [1.0, 3.0, 99.0, 5.0]})
+    caption, header, body = metrics_grid(rows, ["rdhrl"], ["ti_error"])
+    assert header == ["task", "algorithm", "seeds", "ti_error"]
+    assert body == [["t", "RD-HRL", "2", "2 ± 1.4"], ["t", "RD-HRL[x=1]", "1", "5 ± 0"]]  # non-final rows ignored
+    with pytest.raises(HarnessError, match="no training metric nope in these rows; logged: ti_error"):
+        metrics_grid(rows, ["rdhrl"], ["nope"])
