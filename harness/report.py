@@ -916,7 +916,8 @@ def metrics_grid(rows: pd.DataFrame, algos: Sequence[str], metrics: Sequence[str
         cells = []
         for m in metrics:
             values = group[f"metric/{m}"].dropna()
-            cells.append("–" if values.empty else f"{values.mean():.3g} ± {values.std(ddof=1) if len(values) > 1 else 0:.2g}")
+            spread = values.std(ddof=1) if len(values) > 1 else 0.0
+            cells.append("–" if values.empty else f"{values.mean():.3g} ± {spread:.2g}")
         body.append([task, display_label(column_key(algo, overrides), names), str(len(group)), *cells])
     caption = ("Training metrics at the final evaluation (mean of the last chunk of updates), mean ± std over "
                "seeds.")
