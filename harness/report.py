@@ -784,26 +784,29 @@ def _grid(n: int, width: float = 4.5, height: float = 3.5) -> tuple[Figure, list
 
 
 def plot_learning_curves(
-    rows: pd.DataFrame, out_dir: Path | str, names: Mapping[str, str] = DISPLAY_NAMES
+    rows: pd.DataFrame, out_dir: Path | str, names: Mapping[str, str] = DISPLAY_NAMES, value: str = "score",
+    filename: str = "learning_curves",
 ) -> list[Path]:
-    """Score vs training step, one panel per task, one line per column: mean over seeds and a t-based 95%
-    CI band (none where a step has one seed), from every row (a failed seed's evaluations until it failed
-    included). Writes learning_curves.png and .pdf."""
+    """`value` (the score, or a logged training metric "metric/NAME") vs training step, one panel per task,
+    one line per column: mean over seeds and a t-based 95% CI band (none where a step has one seed), from
+    every row (a failed seed's evaluations until it failed included); a score band is clipped to
+    [0, 100]. Writes FILENAME.png and .pdf."""
     keyed = _with_keys(rows)
     tasks = sorted(keyed["task"].unique())
     colors = {k: f"C{i % 10}" for i, k in enumerate(_ordered_keys(keyed, None))}
     fig, axes = _grid(len(tasks))
     for ax, task in zip(axes, tasks):
         for key, curve in keyed[keyed["task"] == task].groupby("key"):
-            stats = curve.groupby("step")["score"].agg(["mean", "sem", "count"])
+            stats = curve.groupby("step")[value].agg(["mean", "sem", "count"])
             half = stats["sem"].fillna(0.0) * scipy.stats.t.ppf(0.975, (stats["count"] - 1).clip(lower=1))
+            low, high = stats["mean"] - half, stats["mean"] + half
+            if value == "score":
+                low, high = low.clip(lower=0.0), high.clip(upper=100.0)
             ax.plot(stats.index, stats["mean"], color=colors[key], label=display_label(key, names))
-            ax.fill_between(
-                stats.index, stats["mean"] - half, stats["mean"] + half, color=colors[key], alpha=0.2
-            )
-        ax.set(title=task, xlabel="training step", ylabel="score")
+            ax.fill_between(stats.index, low, high, color=colors[key], alpha=0.2)
+        ax.set(title=task, xlabel="training step", ylabel=value.removeprefix("metric/"))
         ax.legend(fontsize="small")
-    return _save(fig, out_dir, "learning_curves")
+    return _save(fig, out_dir, filename)
 
 
 def plot_aggregate(
@@ -902,15 +905,19 @@ def _preset_algos(preset: str, scores: pd.DataFrame) -> tuple[str, list[str]]:
     return name, swept
 
 
+def check_metrics(rows: pd.DataFrame, metrics: Sequence[str]) -> None:
+    missing = [m for m in metrics if f"metric/{m}" not in rows.columns]
+    if missing:
+        known = sorted(c.removeprefix("metric/") for c in rows.columns if c.startswith("metric/"))
+        raise HarnessError(f"no training metric {', '.join(missing)} in these rows; logged: {', '.join(known)}")
+
+
 def metrics_grid(rows: pd.DataFrame, algos: Sequence[str], metrics: Sequence[str],
                  names: Mapping[str, str] = DISPLAY_NAMES) -> tuple[str, list[str], list[list[str]]]:
     """(caption, header, body) of the training metrics logged with each cell's final evaluation
     (the mean over the last chunk of updates): mean ± std over seeds per (task, column)."""
+    check_metrics(rows, metrics)
     final = rows[rows["final"].astype(bool) & rows["algo"].isin(algos)]
-    missing = [m for m in metrics if f"metric/{m}" not in final.columns]
-    if missing:
-        known = sorted(c.removeprefix("metric/") for c in rows.columns if c.startswith("metric/"))
-        raise HarnessError(f"no training metric {', '.join(missing)} in these rows; logged: {', '.join(known)}")
     body = []
     for (task, algo, overrides), group in final.groupby(["task", "algo", "overrides"], sort=True):
         cells = []
@@ -954,6 +961,7 @@ def render_report(
     rows = load_results(dirs)
     if rows.empty:
         raise HarnessError(f"no results in {', '.join(map(str, dirs))}: no evaluation row written yet")
+    check_metrics(rows, metrics)
     failures, scores = load_failures(dirs), final_scores(rows, mode)
     preset_name, algos = _preset_algos(preset, scores)
     algos = list(columns) if columns is not None else algos
@@ -979,7 +987,11 @@ def render_report(
         grids = [*grids, metrics_grid(rows, algos, metrics, names)]
     written: list[Path] = []
     if plots_dir is not None:
-        written += plot_learning_curves(rows[rows["algo"].isin(algos)], plots_dir, names)
+        shown = rows[rows["algo"].isin(algos)]
+        written += plot_learning_curves(shown, plots_dir, names)
+        for m in metrics:
+            written += plot_learning_curves(shown.dropna(subset=[f"metric/{m}"]), plots_dir, names,
+                                            value=f"metric/{m}", filename=f"curve_{m}")
         written += plot_per_task_bars(table, plots_dir, names)
         written += plot_aggregate(intervals, plots_dir, names) if intervals is not None else []
         if preset_name == "sweep":
