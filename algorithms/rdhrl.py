@@ -136,6 +136,9 @@ class RDHRLConfig(hiql.HierarchicalConfig):
     ti_reached_steps: float = 5.0  # with ti_hold_steps > 0: re-plan once V says g^TI is this near
     direct_goal_steps: int | None = 0  # g replaces g^TI when V says g is this near; None = 2H; 0 = never
 
+    def __post_init__(self) -> None:  # a bad value fails where the config is made (e.g. --set), in one line
+        validate(self)
+
 
 def validate(cfg: RDHRLConfig) -> None:
     if cfg.cluster_features not in ("goal", "full"):
@@ -204,7 +207,6 @@ def tre_tables(labels: np.ndarray, episode_ends: np.ndarray, n_clusters: int, mi
 def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
     """TRE: features -> K-Means (Eq. 5, N fixed or by App. C) -> FDI (Eq. 6) -> Z -> skeletons,
     plus each region's representative entry state (the categorical TI's g^TI for that region)."""
-    validate(config)
     obs = dataset.observations
     features = dataset.goals(obs) if config.cluster_features == "goal" else obs
     auto = {}
@@ -280,7 +282,6 @@ def state_networks(state: AgentState) -> RDNets:
 
 
 def init(key: jax.Array, spec: Spec, config: RDHRLConfig) -> AgentState:
-    validate(config)
     region_states = jnp.asarray(spec.prepared.get("region_states", np.zeros((0, spec.obs_dim))), jnp.float32)
     goal_dims = jnp.asarray(spec.prepared.get("goal_dims", range(spec.obs_dim)), jnp.int32)
     nets = networks(config, spec.obs_dim, spec.action_dim, region_states.shape[0])

@@ -107,6 +107,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         seeds = [int(s) for s in _csv(args.seed_list)]
     else:
         seeds = list(range(args.seeds))
+    if not seeds:
+        raise HarnessError("no seeds to run: --seeds must be at least 1 (or give --seed-list)")
     algos = _csv(args.algos)
     tasks = validate(args.suite, _csv(args.tasks) if args.tasks else None, algos, args.profile)
     cells = expand_cells(args.suite, tasks, algos, seeds, args.profile, args.set or [])

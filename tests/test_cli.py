@@ -85,6 +85,9 @@ def test_rollouts_draws_a_smoke_checkpoint(tmp_path: Path, session_home: Path) -
     (["data", "info", "pointmaze-tiny-navigate"], "unknown task 'pointmaze-tiny-navigate'; valid choices:"),
     (["list", "tasks", "--suite", "nosuch"], "unknown suite 'nosuch'; valid choices:"),
     (["report", "/nonexistent/run"], "is not a run directory"),
+    (["run", "--suite", "pointmaze", "--algos", "hiql", "--seeds", "0"], "--seeds must be at least 1"),
+    (["run", "--suite", "pointmaze", "--tasks", "pointmaze-medium-navigate", "--algos", "rdhrl", "--profile", "smoke",
+      "--set", "rdhrl.te_reward=papr", "--out", "/tmp/harness-never-made"], "te_reward must be 'negative' or 'paper'"),
 ])
 def test_bad_input_is_one_line(args: list[str], expected: str) -> None:
     proc = harness(*args)
