@@ -920,6 +920,8 @@ def metrics_grid(rows: pd.DataFrame, algos: Sequence[str], metrics: Sequence[str
     final = rows[rows["final"].astype(bool) & rows["algo"].isin(algos)]
     body = []
     for (task, algo, overrides), group in final.groupby(["task", "algo", "overrides"], sort=True):
+        if group[[f"metric/{m}" for m in metrics]].isna().all().all():
+            continue  # an algorithm that does not log these metrics
         cells = []
         for m in metrics:
             values = group[f"metric/{m}"].dropna()
