@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from functools import cache
@@ -25,7 +26,7 @@ from tqdm import tqdm
 
 from harness.data.dataset import GoalDataset, from_trajectory_arrays
 from harness.data.maze_oracle import MazeOracle, vertex_cells
-from harness.errors import HarnessError
+from harness.errors import DatasetError, HarnessError
 from harness.paths import data_dir
 from harness.suite import EvalTask, Profile, default_score
 from suites.settings import SettingsTable, resolve_settings
@@ -259,7 +260,11 @@ class PointMazeSuite:
         """Generate (or reuse the cached) dataset, written atomically into $HARNESS_HOME."""
         path = self.dataset_path(task, profile, seed)
         if path.exists():
-            return GoalDataset.load_npz(path, meta=self._meta(task, profile, seed))
+            try:
+                return GoalDataset.load_npz(path, meta=self._meta(task, profile, seed))
+            except DatasetError as exc:  # a file we generated: make it again (a user's file is never deleted)
+                print(f"harness: {exc}; regenerating it", file=sys.stderr)
+                path.unlink()
         from harness.data.loaders import write_ogbench_npz
 
         arrays = generate_arrays(task, profile, seed=seed, workers=workers)

@@ -99,3 +99,17 @@ def test_eval_env_success_radius() -> None:
 def test_vertex_cells_exclude_hallways() -> None:
     maze = np.array([[1, 1, 1, 1, 1], [1, 0, 0, 0, 1], [1, 1, 1, 0, 1], [1, 1, 1, 1, 1]])
     assert vertex_cells(maze) == [(1, 1), (1, 3), (2, 3)]
+
+
+def test_a_damaged_generated_dataset_is_regenerated(tmp_path, monkeypatch, capsys) -> None:
+    """A truncated cache file is named in one line and made again (it is ours, not the user's)."""
+    from suites.pointmaze import SUITE
+
+    monkeypatch.setenv("HARNESS_HOME", str(tmp_path))
+    first = SUITE.generate("pointmaze-medium-stitch", "smoke", workers=1)
+    path = SUITE.dataset_path("pointmaze-medium-stitch", "smoke")
+    path.write_bytes(path.read_bytes()[:1000])
+    again = SUITE.generate("pointmaze-medium-stitch", "smoke", workers=1)
+    err = capsys.readouterr().err
+    assert f"cached dataset {path} is unreadable (BadZipFile" in err and "regenerating it" in err
+    np.testing.assert_array_equal(again.observations, first.observations)

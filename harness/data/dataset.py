@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -107,8 +108,9 @@ class GoalDataset:
                     extras=extras,
                     meta=dict(meta or {}),
                 )
-        except (OSError, KeyError, ValueError) as exc:
-            raise DatasetError(f"cached dataset {path} is unreadable ({exc}); delete it and regenerate") from exc
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise DatasetError(f"cached dataset {path} is unreadable ({type(exc).__name__}: {exc}); delete it and "
+                               f"regenerate") from exc
 
 
 def from_trajectory_arrays(
