@@ -200,7 +200,7 @@ def tre_tables(labels: np.ndarray, episode_ends: np.ndarray, n_clusters: int, mi
         "region_entry_idx": index.region_entry_idx,
     }
     info = {"n_clusters": int(n_clusters), "n_regions": int(mask.sum()), "n_entries": len(skeleton.entry_index),
-            "n_te_starts": len(te_start), "regions": regions.tolist()}
+            "n_te_starts": len(te_start), "regions": regions.tolist(), "fdi": fdi.tolist()}
     return tables, info, skeleton
 
 
@@ -220,8 +220,7 @@ def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
     medoids = region_medoids(features, skeleton, np.asarray(info["regions"]))
     goal_dims = list(dataset.goal_dims) if dataset.goal_dims is not None else list(range(dataset.obs_dim))
     info = {**info, **auto, "region_states": obs[medoids].astype(np.float32), "goal_dims": goal_dims,
-            "cluster_centers": clustering.centers.astype(np.float32), "region_class": tables["region_class"],
-            "fdi": future_diversity_index(clustering.labels, dataset.episode_ends, n).tolist()}
+            "cluster_centers": clustering.centers.astype(np.float32), "region_class": tables["region_class"]}
     return Prepared(tables=tables, info=info)
 
 
