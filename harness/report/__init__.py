@@ -1,0 +1,68 @@
+"""Tables, statistics and plots of one or more run directories, in the format of a paper's tables.
+
+Pipeline (each step is a small pure function; `render_report` ties them together for the CLI):
+
+    rows   = load_results(dirs)                  one row per (cell, evaluation step)
+    scores = final_scores(rows, mode)            one score per (task, algo, overrides, seed)
+    table  = summary_table(scores, failures=...) mean, std, n per (task, column); incomplete cells counted
+    table  = add_reference(table, preset)        optional: the paper's numbers as "X (published)" columns
+    to_markdown / to_latex / to_csv              bold = the paper's rule (`bold_mask`), † = incomplete cell
+
+Conventions, stated once:
+- std is the sample standard deviation (ddof=1) over seeds; a cell with one seed has no std (shown without
+  "±"). The paper does not say which it uses.
+- A column is an algorithm, or "algo[overrides]" when the cell has config overrides (so sweeps work).
+- Seeds of a failed cell (failed/<cell>.json, and no final row in any run dir) are left out of the mean;
+  a cell with failed, missing or unfinished seeds carries a † footnote such as "n=3/5 seeds, 2 failed".
+  Unfinished = no final evaluation yet: its latest evaluation (mode "final") is used and counted.
+- A cell present in several run dirs counts once (its final row, else its latest row).
+
+Modules: `columns` (column keys and shown names), `scores` (scores, summary table, bolding), `reference`
+(published columns), `render` (Markdown, LaTeX, CSV), `stats` (rliable intervals, probability of improvement,
+paired test), `plots`, `provenance`, `assemble` (`render_report`). Every public name is importable from here.
+"""
+
+from harness.report.assemble import check_metrics, metrics_grid, render_report
+from harness.report.columns import (
+    AXES,
+    CELL,
+    DISPLAY_NAMES,
+    FORMATS,
+    MODES,
+    PUBLISHED,
+    STATS,
+    column_key,
+    display_label,
+    parse_overrides,
+)
+from harness.report.plots import plot_aggregate, plot_learning_curves, plot_per_task_bars, plot_sweep
+from harness.report.provenance import provenance
+from harness.report.reference import (
+    COMPARISONS,
+    PAPER_TABLES,
+    PRESETS,
+    REFERENCE_PATH,
+    SWEEP_PARAMETERS,
+    add_reference,
+    load_reference,
+    reference_caption,
+)
+from harness.report.render import report_caption, to_csv, to_latex, to_markdown
+from harness.report.scores import BOLD_FRACTION, bold_mask, drop_failed, failed_seeds, final_scores, summary_table
+from harness.report.stats import (
+    Grid,
+    aggregate_intervals,
+    paired_comparison,
+    probability_of_improvement,
+    score_matrices,
+)
+
+__all__ = [
+    "AXES", "BOLD_FRACTION", "CELL", "COMPARISONS", "DISPLAY_NAMES", "FORMATS", "MODES", "PAPER_TABLES", "PRESETS",
+    "PUBLISHED", "REFERENCE_PATH", "STATS", "SWEEP_PARAMETERS", "Grid", "add_reference", "aggregate_intervals",
+    "bold_mask", "check_metrics", "column_key", "display_label", "drop_failed", "failed_seeds", "final_scores",
+    "load_reference", "metrics_grid", "paired_comparison", "parse_overrides", "plot_aggregate",
+    "plot_learning_curves", "plot_per_task_bars", "plot_sweep", "probability_of_improvement", "provenance",
+    "reference_caption", "render_report", "report_caption", "score_matrices", "summary_table", "to_csv", "to_latex",
+    "to_markdown",
+]

@@ -1,0 +1,176 @@
+"""`render_report`: the report of run dirs for the CLI, from a preset's table, statistics, metrics and plots."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from harness.errors import HarnessError
+from harness.report.columns import (
+    AXES,
+    DISPLAY_NAMES,
+    FORMATS,
+    MODES,
+    _check,
+    _measured,
+    _number,
+    column_key,
+    display_label,
+    parse_overrides,
+)
+from harness.report.plots import plot_aggregate, plot_learning_curves, plot_per_task_bars, plot_sweep
+from harness.report.provenance import provenance
+from harness.report.reference import COMPARISONS, PRESETS, add_reference, reference_caption
+from harness.report.render import (
+    _LATEX,
+    _MARKDOWN,
+    _latex_grid,
+    _markdown_grid,
+    report_caption,
+    to_csv,
+    to_latex,
+    to_markdown,
+)
+from harness.report.scores import _task_rows, drop_failed, final_scores, summary_table
+from harness.report.stats import _stats_grids
+from harness.results import load_failures, load_results
+
+
+def _preset_algos(preset: str, scores: pd.DataFrame) -> tuple[str, list[str]]:
+    """(preset name, its algorithms); "sweep" picks the one algorithm run with several overrides,
+    "sweep:ALGO" names it."""
+    name, _, algo = preset.partition(":")
+    _check(name, tuple(PRESETS), "preset")
+    listed = PRESETS[name]
+    if listed is not None:
+        if algo:
+            raise HarnessError(f"only the sweep preset takes an algorithm (sweep:ALGO), not {preset!r}")
+        return name, listed
+    if algo:
+        return name, [algo]
+    counts = scores.groupby("algo")["overrides"].nunique()
+    swept = sorted(counts[counts > 1].index)
+    if len(swept) != 1:
+        raise HarnessError(
+            f"preset sweep needs exactly one algorithm run with several overrides, found "
+            f"{', '.join(swept) or 'none'}; name it with --preset sweep:ALGO"
+        )
+    return name, swept
+
+
+def check_metrics(rows: pd.DataFrame, metrics: Sequence[str]) -> None:
+    missing = [m for m in metrics if f"metric/{m}" not in rows.columns]
+    if missing:
+        known = sorted(c.removeprefix("metric/") for c in rows.columns if c.startswith("metric/"))
+        raise HarnessError(f"no training metric {', '.join(missing)} in these rows; logged: {', '.join(known)}")
+
+
+def metrics_grid(rows: pd.DataFrame, algos: Sequence[str], metrics: Sequence[str],
+                 names: Mapping[str, str] = DISPLAY_NAMES) -> tuple[str, list[str], list[list[str]]]:
+    """(caption, header, body) of the training metrics logged with each cell's final evaluation
+    (the mean over the last chunk of updates): mean ± std over seeds per (task, column)."""
+    check_metrics(rows, metrics)
+    final = rows[rows["final"].astype(bool) & rows["algo"].isin(algos)]
+    body = []
+    for (task, algo, overrides), group in final.groupby(["task", "algo", "overrides"], sort=True):
+        if group[[f"metric/{m}" for m in metrics]].isna().all().all():
+            continue  # an algorithm that does not log these metrics
+        cells = []
+        for m in metrics:
+            values = group[f"metric/{m}"].dropna()
+            spread = values.std(ddof=1) if len(values) > 1 else 0.0
+            cells.append("–" if values.empty else f"{values.mean():.3g} ± {spread:.2g}")
+        body.append([task, display_label(column_key(algo, overrides), names), str(len(group)), *cells])
+    caption = ("Training metrics at the final evaluation (mean of the last chunk of updates), mean ± std over "
+               "seeds.")
+    return caption, ["task", "algorithm", "seeds", *metrics], body
+
+
+def render_report(
+    dirs: Iterable[Path | str],
+    fmt: str = "markdown",
+    preset: str = "main",
+    mode: str = "final",
+    rows_axis: str = "task",
+    reference: str | None = None,
+    plots_dir: Path | str | None = None,
+    stats: bool = True,
+    names: Mapping[str, str] = DISPLAY_NAMES,
+    columns: Sequence[str] | None = None,
+    reps: int = 2000,
+    metrics: Sequence[str] = (),
+) -> str:
+    """The report of run dirs: the preset's table (+ published columns with reference="paper"), and for
+    markdown/latex the rliable statistics (stats=True); plots to `plots_dir` (PNG and PDF) when given.
+
+    preset: main, ablation, hgcbc, or sweep / sweep:ALGO (the columns are one algorithm's overrides);
+    `columns` replaces the preset's algorithms and their order; `names` maps algorithms to shown names;
+    `metrics` adds a table of those training metrics (e.g. RD-HRL's ti_error) at the final evaluation.
+    csv returns the table only. Raises HarnessError for no results, an unknown preset, format or mode."""
+    _check(fmt, FORMATS, "format")
+    _check(mode, MODES, "mode")
+    _check(rows_axis, AXES, "rows axis")
+    if reference not in (None, "paper"):
+        raise HarnessError(f"unknown reference {reference!r}; valid choices: paper")
+    dirs = [Path(d) for d in dirs]
+    rows = load_results(dirs)
+    if rows.empty:
+        raise HarnessError(f"no results in {', '.join(map(str, dirs))}: no evaluation row written yet")
+    check_metrics(rows, metrics)
+    failures, scores = load_failures(dirs), final_scores(rows, mode)
+    preset_name, algos = _preset_algos(preset, scores)
+    algos = list(columns) if columns is not None else algos
+    selected = scores[scores["algo"].isin(algos)]
+    if selected.empty:
+        raise HarnessError(
+            f"preset {preset!r} shows {', '.join(algos)} but the results hold "
+            f"{', '.join(sorted(scores['algo'].unique()))}; choose another --preset"
+        )
+    cols_axis = "algo" if rows_axis == "task" else "task"
+    table = summary_table(selected, rows_axis, cols_axis, failures=failures, algos=algos)
+    caption = report_caption(selected, mode, int(table["n_expected"].max().max()))
+    if reference == "paper":
+        table = add_reference(table, preset_name)
+        caption += " " + reference_caption(preset_name, table)
+    keys = _measured(_task_rows(table)["mean"].columns)
+    clean = drop_failed(selected, failures)
+    want_stats = stats and fmt != "csv"
+    grids, intervals = (
+        _stats_grids(clean, keys, COMPARISONS.get(preset_name), names, reps) if want_stats else ([], None)
+    )
+    if metrics and fmt != "csv":
+        grids = [*grids, metrics_grid(rows, algos, metrics, names)]
+    written: list[Path] = []
+    if plots_dir is not None:
+        shown = rows[rows["algo"].isin(algos)]
+        written += plot_learning_curves(shown, plots_dir, names)
+        for m in metrics:
+            written += plot_learning_curves(shown.dropna(subset=[f"metric/{m}"]), plots_dir, names,
+                                            value=f"metric/{m}", filename=f"curve_{m}")
+        written += plot_per_task_bars(table, plots_dir, names)
+        written += plot_aggregate(intervals, plots_dir, names) if intervals is not None else []
+        if preset_name == "sweep":
+            overrides = [parse_overrides(o) for o in clean["overrides"]]
+            swept = sorted({k for items in overrides for k, v in items.items() if _number(v) is not None})
+            written += [p for k in swept for p in plot_sweep(clean, algos[0], k, plots_dir, names)]
+    if fmt == "csv":
+        return to_csv(table)
+    style, grid, render = (
+        (_MARKDOWN, _markdown_grid, to_markdown) if fmt == "markdown" else (_LATEX, _latex_grid, to_latex)
+    )
+    parts = [render(table, caption, names)]
+    parts += [
+        grid(
+            [style.escape(h) for h in header],
+            [[style.escape(c) for c in r] for r in body],
+            style.escape(cap),
+            [],
+        )
+        for cap, header, body in grids
+    ]
+    parts += [style.comment("Plots: " + ", ".join(map(str, written))) + "\n"] if written else []
+    parts += [style.comment(line) + "\n" for line in provenance(dirs)]
+    return "\n".join(parts)
+

@@ -1,0 +1,92 @@
+"""Column keys of a report table: an algorithm, or "algo[overrides]"; their shown names and order."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable, Mapping, Sequence
+
+import pandas as pd
+
+from harness.errors import HarnessError
+
+MODES = ("final", "best")
+FORMATS = ("markdown", "latex", "csv")
+AXES = ("task", "algo")
+STATS = ("mean", "std", "n", "n_expected", "n_failed", "n_unfinished")
+CELL = ["task", "algo", "overrides", "seed"]
+PUBLISHED = " (published)"
+
+# Our algorithm names -> the paper's (also the column names of harness/reference/rdhrl_paper.json).
+DISPLAY_NAMES: dict[str, str] = {
+    "gcbc": "GCBC",
+    "gciql": "GC-IQL",
+    "hiql": "HIQL",
+    "hgcbc": "HGCBC",
+    "rdhrl": "RD-HRL",
+    "rdhrl-paper": "RD-HRL (literal)",
+    "rdhrl-tre": "RD-HRL-TRE",
+    "rdhrl-hp": "RD-HRL-HP",
+    "rdhrl-te": "RD-HRL-TE",
+    "rdhrl-cu": "RD-HRL-CU",
+    "rdhrl-ti": "RD-HRL-TI",
+    "rdhgcbc": "RD-HGCBC",
+}
+
+
+def _check(value: str, valid: Sequence[str], what: str) -> None:
+    if value not in valid:
+        raise HarnessError(f"unknown {what} {value!r}; valid choices: {', '.join(valid)}")
+
+
+def column_key(algo: str, overrides: str) -> str:
+    """A table column: the algorithm, or "algo[overrides]" when the cell has config overrides."""
+    return f"{algo}[{overrides}]" if overrides else algo
+
+
+def _split_key(key: str) -> tuple[str, str]:
+    algo, _, rest = key.partition("[")
+    return algo, rest[:-1]
+
+
+def display_label(key: str, names: Mapping[str, str] = DISPLAY_NAMES) -> str:
+    """The shown name of a column key: rdhrl[n_clusters=60] -> RD-HRL[n_clusters=60], hiql (published) ->
+    HIQL (published); algorithms missing from `names` keep their name."""
+    base = key.removesuffix(PUBLISHED)
+    algo, overrides = _split_key(base)
+    return column_key(names.get(algo, algo), overrides) + key[len(base) :]
+
+
+def parse_overrides(overrides: str) -> dict[str, str]:
+    """An overrides string as a dict: n_clusters=60,waysteps=25 -> {"n_clusters": "60", "waysteps": "25"}."""
+    items = re.split(r",(?=[^,=]+=)", overrides) if overrides else []
+    return dict(item.split("=", 1) for item in items)
+
+
+def _number(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def _overrides_order(overrides: str) -> tuple[tuple[int, float, str], ...]:
+    """Sort key: no overrides first, then by each value, numerically where it is a number."""
+    values = parse_overrides(overrides).values()
+    return tuple((0, num, "") if (num := _number(v)) is not None else (1, 0.0, v) for v in values)
+
+
+def _with_keys(frame: pd.DataFrame) -> pd.DataFrame:
+    return frame.assign(key=[column_key(a, o) for a, o in zip(frame["algo"], frame["overrides"])])
+
+
+def _ordered_keys(frame: pd.DataFrame, algos: Sequence[str] | None) -> list[str]:
+    rank = {a: i for i, a in enumerate(algos or ())}
+    pairs = frame[["algo", "overrides"]].drop_duplicates().itertuples(index=False)
+    ordered = sorted(
+        pairs, key=lambda p: (rank.get(p.algo, len(rank)), p.algo, _overrides_order(p.overrides))
+    )
+    return [column_key(p.algo, p.overrides) for p in ordered]
+
+
+def _measured(keys: Iterable[str]) -> list[str]:
+    return [k for k in keys if not k.endswith(PUBLISHED)]
