@@ -76,6 +76,7 @@ def profiles(paper: GCBCConfig) -> dict[str, GCBCConfig]:
 
 GCBC = Algorithm(
     name="gcbc",
+    display_name="GCBC",
     description="GCBC: goal-conditioned behaviour cloning with future-state relabelling",
     configs=profiles(GCBCConfig()),
     init=init, update=update, act=act, sample=sample,

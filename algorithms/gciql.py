@@ -114,6 +114,7 @@ def profiles(paper: GCIQLConfig) -> dict[str, GCIQLConfig]:
 
 GCIQL = Algorithm(
     name="gciql",
+    display_name="GC-IQL",
     description="GC-IQL: goal-conditioned IQL with expectile V, twin Q and an AWR actor",
     configs=profiles(GCIQLConfig()),
     init=init, update=update, act=act, sample=sample,

@@ -209,6 +209,7 @@ def sample(key: jax.Array, tables: Tables, config: HierarchicalConfig) -> dict:
 
 HIQL = Algorithm(
     name="hiql",
+    display_name="HIQL",
     description="HIQL: IQL value + high-level policy over phi(s_{t+H}) + low-level policy (Park et al., 2023)",
     configs=profiles(HierarchicalConfig()),
     init=init, update=update, act=act, sample=sample,
@@ -216,6 +217,7 @@ HIQL = Algorithm(
 
 HGCBC = Algorithm(
     name="hgcbc",
+    display_name="HGCBC",
     description="Hierarchical GCBC: pi^h imitates s_{t+H}, pi^l imitates actions (AWR temperatures 0, no value)",
     configs=profiles(HierarchicalConfig(low_alpha=0.0, high_alpha=0.0, rep_dim=None, train_value=False,
                                         high_p_randomgoal=0.0)),

@@ -622,27 +622,29 @@ def act(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
 # ---------------------------------------------------------------- plugins
 
 
-def _algorithm(name: str, description: str, paper: RDHRLConfig) -> Algorithm:
-    return Algorithm(name=name, description=description, configs=profiles(paper), init=init, update=update,
-                     act=act, sample=sample, prepare=prepare, act_init=act_init, act_step=act_step,
-                     report_prepared=report_prepared)
+def _algorithm(name: str, display_name: str, description: str, paper: RDHRLConfig) -> Algorithm:
+    return Algorithm(name=name, display_name=display_name, description=description, configs=profiles(paper),
+                     init=init, update=update, act=act, sample=sample, prepare=prepare, act_init=act_init,
+                     act_step=act_step, report_prepared=report_prepared)
 
 
-RDHRL = _algorithm("rdhrl", "RD-HRL: HIQL + TRE transition regions, TE region value, TI decision-level targets",
-                   RDHRLConfig())
-RDHRL_PAPER = _algorithm("rdhrl-paper", "RD-HRL read literally: TI = Gaussian over the next region entry (episode "
-                         "end if none), weight exp(beta^d A), Eq. 9's {0,1} TE reward, re-planned every step",
+RDHRL = _algorithm("rdhrl", "RD-HRL",
+                   "RD-HRL: HIQL + TRE transition regions, TE region value, TI decision-level targets", RDHRLConfig())
+RDHRL_PAPER = _algorithm("rdhrl-paper", "RD-HRL (literal)",
+                         "RD-HRL read literally: TI = Gaussian over the next region entry (episode end if none), "
+                         "weight exp(beta^d A), Eq. 9's {0,1} TE reward, re-planned every step",
                          RDHRLConfig(ti_target="next-entry", ti_goal_clip=False, ti_head="absolute",
                                      ti_weighting="beta-d", ti_alpha=1.0, te_reward="paper", ti_hold_steps=0))
-RDHRL_TRE = _algorithm("rdhrl-tre", "RD-HRL-TRE: TI learns s_{t+2H} instead of transition regions",
+RDHRL_TRE = _algorithm("rdhrl-tre", "RD-HRL-TRE", "RD-HRL-TRE: TI learns s_{t+2H} instead of transition regions",
                        RDHRLConfig(ti_target="2H", ti_head="residual"))  # s_{t+2H} is no region: a state head
-RDHRL_HP = _algorithm("rdhrl-hp", "RD-HRL-HP: no high-level policy; pi^l receives phi(s, g^TI)",
+RDHRL_HP = _algorithm("rdhrl-hp", "RD-HRL-HP", "RD-HRL-HP: no high-level policy; pi^l receives phi(s, g^TI)",
                       RDHRLConfig(use_high_policy=False))
-RDHRL_TE = _algorithm("rdhrl-te", "RD-HRL-TE: TI advantage from V instead of TE", RDHRLConfig(ti_advantage="value"))
-RDHRL_CU = _algorithm("rdhrl-cu", "RD-HRL-CU: TE without cross-trajectory updates",
+RDHRL_TE = _algorithm("rdhrl-te", "RD-HRL-TE", "RD-HRL-TE: TI advantage from V instead of TE",
+                      RDHRLConfig(ti_advantage="value"))
+RDHRL_CU = _algorithm("rdhrl-cu", "RD-HRL-CU", "RD-HRL-CU: TE without cross-trajectory updates",
                       RDHRLConfig(cross_trajectory=False))
-RDHRL_TI = _algorithm("rdhrl-ti", "RD-HRL-TI: no TI; HIQL's pi^h trained with the TE advantage",
+RDHRL_TI = _algorithm("rdhrl-ti", "RD-HRL-TI", "RD-HRL-TI: no TI; HIQL's pi^h trained with the TE advantage",
                       RDHRLConfig(use_ti=False))
-RDHGCBC = _algorithm("rdhgcbc", "RD-HGCBC: HGCBC + the reliability-driven decision mechanism (TI/TE)",
+RDHGCBC = _algorithm("rdhgcbc", "RD-HGCBC", "RD-HGCBC: HGCBC + the reliability-driven decision mechanism (TI/TE)",
                      RDHRLConfig(low_alpha=0.0, high_alpha=0.0, rep_dim=None, train_value=False,
                                  high_p_randomgoal=0.0))

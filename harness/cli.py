@@ -192,7 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="tables (Markdown/LaTeX/CSV), statistics and plots from run dirs")
     rep.add_argument("dirs", nargs="+")
     rep.add_argument("--format", default="markdown", choices=["markdown", "latex", "csv"])
-    rep.add_argument("--preset", default="main", help="main | ablation | sweep | hgcbc | diagnosis")
+    rep.add_argument("--preset", default="main",
+                     help="a preset of a registered paper (harness.papers); NAME:ALGO for a sweep preset")
     rep.add_argument("--metrics", help="comma-separated training metrics to tabulate (e.g. ti_error,ti_beats_stay)")
     rep.add_argument("--mode", default="final", choices=["final", "best"])
     rep.add_argument("--rows", default="task", choices=["task", "algo"])

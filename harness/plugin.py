@@ -73,6 +73,11 @@ class Algorithm:
     act_step: Callable[..., Any] | None = None
     report_prepared: Callable[..., str] | None = None
     jax: bool = True
+    display_name: str = ""  # the name tables and figures show (e.g. the paper's); default: `name`
+
+    def __post_init__(self) -> None:
+        if not self.display_name:
+            object.__setattr__(self, "display_name", self.name)
 
     def config(self, profile: str, overrides: Mapping[str, Any] | None = None) -> Any:
         if profile not in self.configs:

@@ -1,4 +1,4 @@
-"""Algorithms and suites are plugins found through entry points; built-ins register the same way."""
+"""Algorithms, suites and papers are plugins found through entry points; built-ins register the same way."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from harness.errors import HarnessError
 
 ALGORITHM_GROUP = "harness.algorithms"
 SUITE_GROUP = "harness.suites"
+PAPER_GROUP = "harness.papers"
 
 
 def _extra_entry_points(group: str) -> list[EntryPoint]:
@@ -48,6 +49,10 @@ def algorithms() -> dict[str, Any]:
 
 def suites() -> dict[str, Any]:
     return _plugins(SUITE_GROUP)
+
+
+def papers() -> dict[str, Any]:
+    return _plugins(PAPER_GROUP)
 
 
 def get_algorithm(name: str) -> Any:

@@ -15,6 +15,7 @@ import scipy.stats
 
 from harness import report
 from harness.errors import HarnessError
+from harness.registry import papers
 from harness.results import Cell, ResultsStore, Row, load_failures, load_results
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -160,7 +161,7 @@ def test_sweep_columns_sort_numerically_and_take_table_8(tmp_path: Path) -> None
 
 
 def test_reference_json_transcribes_the_paper() -> None:
-    ref = report.load_reference()
+    ref = papers()["rdhrl"].reference  # registered through the entry-point group harness.papers
     assert ref["source"] == "RD-HRL paper, Table 1 / Table 2 / Table 6 / Table 7 / Table 8 / Table 10"
     tables = ref["tables"]
     assert tables["table1"]["scores"]["HIQL"]["antmaze-medium-diverse"] == {"mean": 86.8, "std": 4.6}

@@ -5,7 +5,7 @@ Pipeline (each step is a small pure function; `render_report` ties them together
     rows   = load_results(dirs)                  one row per (cell, evaluation step)
     scores = final_scores(rows, mode)            one score per (task, algo, overrides, seed)
     table  = summary_table(scores, failures=...) mean, std, n per (task, column); incomplete cells counted
-    table  = add_reference(table, preset)        optional: the paper's numbers as "X (published)" columns
+    table  = add_reference(table, preset)        optional: its paper's numbers as "X (published)" columns
     to_markdown / to_latex / to_csv              bold = the paper's rule (`bold_mask`), † = incomplete cell
 
 Conventions, stated once:
@@ -37,16 +37,7 @@ from harness.report.columns import (
 )
 from harness.report.plots import plot_aggregate, plot_learning_curves, plot_per_task_bars, plot_sweep
 from harness.report.provenance import provenance
-from harness.report.reference import (
-    COMPARISONS,
-    PAPER_TABLES,
-    PRESETS,
-    REFERENCE_PATH,
-    SWEEP_PARAMETERS,
-    add_reference,
-    load_reference,
-    reference_caption,
-)
+from harness.report.reference import add_reference, reference_caption
 from harness.report.render import report_caption, to_csv, to_latex, to_markdown
 from harness.report.scores import BOLD_FRACTION, bold_mask, drop_failed, failed_seeds, final_scores, summary_table
 from harness.report.stats import (
@@ -58,10 +49,9 @@ from harness.report.stats import (
 )
 
 __all__ = [
-    "AXES", "BOLD_FRACTION", "CELL", "COMPARISONS", "DISPLAY_NAMES", "FORMATS", "MODES", "PAPER_TABLES", "PRESETS",
-    "PUBLISHED", "REFERENCE_PATH", "STATS", "SWEEP_PARAMETERS", "Grid", "add_reference", "aggregate_intervals",
-    "bold_mask", "check_metrics", "column_key", "display_label", "drop_failed", "failed_seeds", "final_scores",
-    "load_reference", "metrics_grid", "paired_comparison", "parse_overrides", "plot_aggregate",
+    "AXES", "BOLD_FRACTION", "CELL", "DISPLAY_NAMES", "FORMATS", "MODES", "PUBLISHED", "STATS", "Grid",
+    "add_reference", "aggregate_intervals", "bold_mask", "check_metrics", "column_key", "display_label", "drop_failed",
+    "failed_seeds", "final_scores", "metrics_grid", "paired_comparison", "parse_overrides", "plot_aggregate",
     "plot_learning_curves", "plot_per_task_bars", "plot_sweep", "probability_of_improvement", "provenance",
     "reference_caption", "render_report", "report_caption", "score_matrices", "summary_table", "to_csv", "to_latex",
     "to_markdown",

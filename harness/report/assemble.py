@@ -8,6 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from harness.errors import HarnessError
+from harness.paper import Preset, find_preset
 from harness.report.columns import (
     AXES,
     DISPLAY_NAMES,
@@ -22,7 +23,7 @@ from harness.report.columns import (
 )
 from harness.report.plots import plot_aggregate, plot_learning_curves, plot_per_task_bars, plot_sweep
 from harness.report.provenance import provenance
-from harness.report.reference import COMPARISONS, PRESETS, add_reference, reference_caption
+from harness.report.reference import add_reference, reference_caption
 from harness.report.render import (
     _LATEX,
     _MARKDOWN,
@@ -38,26 +39,25 @@ from harness.report.stats import _stats_grids
 from harness.results import load_failures, load_results
 
 
-def _preset_algos(preset: str, scores: pd.DataFrame) -> tuple[str, list[str]]:
-    """(preset name, its algorithms); "sweep" picks the one algorithm run with several overrides,
-    "sweep:ALGO" names it."""
+def _preset_algos(preset: str, scores: pd.DataFrame) -> tuple[str, Preset, list[str]]:
+    """(preset name, the preset, its algorithms). A sweep preset (`Preset.algos` None) takes the one
+    algorithm run with several overrides, or ALGO of "NAME:ALGO"."""
     name, _, algo = preset.partition(":")
-    _check(name, tuple(PRESETS), "preset")
-    listed = PRESETS[name]
-    if listed is not None:
+    chosen = find_preset(name)[1]
+    if chosen.algos is not None:
         if algo:
-            raise HarnessError(f"only the sweep preset takes an algorithm (sweep:ALGO), not {preset!r}")
-        return name, listed
+            raise HarnessError(f"only a sweep preset takes an algorithm (NAME:ALGO), not {preset!r}")
+        return name, chosen, list(chosen.algos)
     if algo:
-        return name, [algo]
+        return name, chosen, [algo]
     counts = scores.groupby("algo")["overrides"].nunique()
     swept = sorted(counts[counts > 1].index)
     if len(swept) != 1:
         raise HarnessError(
-            f"preset sweep needs exactly one algorithm run with several overrides, found "
-            f"{', '.join(swept) or 'none'}; name it with --preset sweep:ALGO"
+            f"preset {name} needs exactly one algorithm run with several overrides, found "
+            f"{', '.join(swept) or 'none'}; name it with --preset {name}:ALGO"
         )
-    return name, swept
+    return name, chosen, swept
 
 
 def check_metrics(rows: pd.DataFrame, metrics: Sequence[str]) -> None:
@@ -105,9 +105,10 @@ def render_report(
     """The report of run dirs: the preset's table (+ published columns with reference="paper"), and for
     markdown/latex the rliable statistics (stats=True); plots to `plots_dir` (PNG and PDF) when given.
 
-    preset: main, ablation, hgcbc, or sweep / sweep:ALGO (the columns are one algorithm's overrides);
-    `columns` replaces the preset's algorithms and their order; `names` maps algorithms to shown names;
-    `metrics` adds a table of those training metrics (e.g. RD-HRL's ti_error) at the final evaluation.
+    preset: the name of a registered paper's preset (`harness.paper`); NAME:ALGO for a sweep preset (the
+    columns are one algorithm's overrides); `columns` replaces the preset's algorithms and their order;
+    `names` maps algorithms to shown names (default: their `display_name`);
+    `metrics` adds a table of those logged training metrics at the final evaluation.
     csv returns the table only. Raises HarnessError for no results, an unknown preset, format or mode."""
     _check(fmt, FORMATS, "format")
     _check(mode, MODES, "mode")
@@ -120,7 +121,7 @@ def render_report(
         raise HarnessError(f"no results in {', '.join(map(str, dirs))}: no evaluation row written yet")
     check_metrics(rows, metrics)
     failures, scores = load_failures(dirs), final_scores(rows, mode)
-    preset_name, algos = _preset_algos(preset, scores)
+    preset_name, chosen, algos = _preset_algos(preset, scores)
     algos = list(columns) if columns is not None else algos
     selected = scores[scores["algo"].isin(algos)]
     if selected.empty:
@@ -138,7 +139,7 @@ def render_report(
     clean = drop_failed(selected, failures)
     want_stats = stats and fmt != "csv"
     grids, intervals = (
-        _stats_grids(clean, keys, COMPARISONS.get(preset_name), names, reps) if want_stats else ([], None)
+        _stats_grids(clean, keys, chosen.comparison, names, reps) if want_stats else ([], None)
     )
     if metrics and fmt != "csv":
         grids = [*grids, metrics_grid(rows, algos, metrics, names)]
@@ -151,7 +152,7 @@ def render_report(
                                             value=f"metric/{m}", filename=f"curve_{m}")
         written += plot_per_task_bars(table, plots_dir, names)
         written += plot_aggregate(intervals, plots_dir, names) if intervals is not None else []
-        if preset_name == "sweep":
+        if chosen.algos is None:
             overrides = [parse_overrides(o) for o in clean["overrides"]]
             swept = sorted({k for items in overrides for k, v in items.items() if _number(v) is not None})
             written += [p for k in swept for p in plot_sweep(clean, algos[0], k, plots_dir, names)]

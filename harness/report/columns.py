@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 
 import pandas as pd
 
 from harness.errors import HarnessError
+from harness.registry import algorithms
 
 MODES = ("final", "best")
 FORMATS = ("markdown", "latex", "csv")
@@ -16,21 +17,21 @@ STATS = ("mean", "std", "n", "n_expected", "n_failed", "n_unfinished")
 CELL = ["task", "algo", "overrides", "seed"]
 PUBLISHED = " (published)"
 
-# Our algorithm names -> the paper's (also the column names of harness/reference/rdhrl_paper.json).
-DISPLAY_NAMES: dict[str, str] = {
-    "gcbc": "GCBC",
-    "gciql": "GC-IQL",
-    "hiql": "HIQL",
-    "hgcbc": "HGCBC",
-    "rdhrl": "RD-HRL",
-    "rdhrl-paper": "RD-HRL (literal)",
-    "rdhrl-tre": "RD-HRL-TRE",
-    "rdhrl-hp": "RD-HRL-HP",
-    "rdhrl-te": "RD-HRL-TE",
-    "rdhrl-cu": "RD-HRL-CU",
-    "rdhrl-ti": "RD-HRL-TI",
-    "rdhgcbc": "RD-HGCBC",
-}
+
+class _DisplayNames(Mapping[str, str]):
+    """Each registered algorithm's `display_name` by its name, read from the registry when first used."""
+
+    def __getitem__(self, name: str) -> str:
+        return algorithms()[name].display_name
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(algorithms())
+
+    def __len__(self) -> int:
+        return len(algorithms())
+
+
+DISPLAY_NAMES: Mapping[str, str] = _DisplayNames()
 
 
 def _check(value: str, valid: Sequence[str], what: str) -> None:
@@ -49,8 +50,8 @@ def _split_key(key: str) -> tuple[str, str]:
 
 
 def display_label(key: str, names: Mapping[str, str] = DISPLAY_NAMES) -> str:
-    """The shown name of a column key: rdhrl[n_clusters=60] -> RD-HRL[n_clusters=60], hiql (published) ->
-    HIQL (published); algorithms missing from `names` keep their name."""
+    """The shown name of a column key: "algo[n=60]" -> "Algo[n=60]", "algo (published)" -> "Algo (published)"
+    for names = {"algo": "Algo"}; algorithms missing from `names` keep their name."""
     base = key.removesuffix(PUBLISHED)
     algo, overrides = _split_key(base)
     return column_key(names.get(algo, algo), overrides) + key[len(base) :]

@@ -1,22 +1,18 @@
-"""Published numbers of the paper as extra "X (published)" columns of a summary table."""
+"""Published numbers of a registered paper as extra "X (published)" columns of a summary table."""
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Iterable
-from functools import cache
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from harness.paper import Paper, Preset, find_preset
 from harness.report.columns import (
     DISPLAY_NAMES,
     PUBLISHED,
     STATS,
-    _check,
     _measured,
     _number,
     _split_key,
@@ -24,49 +20,17 @@ from harness.report.columns import (
 )
 from harness.report.scores import _task_rows, _transpose
 
-# Column sets mirroring the paper's tables (algorithms of our registry); "sweep" = one algo's overrides.
-PRESETS: dict[str, list[str] | None] = {
-    "main": ["gcbc", "gciql", "hgcbc", "hiql", "rdhrl"],
-    "ablation": ["hiql", "rdhrl-tre", "rdhrl-hp", "rdhrl-te", "rdhrl-cu", "rdhrl"],
-    "hgcbc": ["hgcbc", "rdhgcbc"],
-    "diagnosis": ["hiql", "rdhrl-paper", "rdhrl"],  # RD-HRL's decision-level target choices (not a paper table)
-    "sweep": None,
-}
-# Paper tables each preset takes published numbers from, first match per (column, task) wins.
-PAPER_TABLES: dict[str, tuple[str, ...]] = {
-    "main": ("table1", "table6", "table10"),
-    "ablation": ("table2", "table1"),
-    "hgcbc": ("table10",),
-    "diagnosis": (),
-    "sweep": ("table8",),
-}
-# (algo, override key) -> the paper's name of that parameter in its sweep table (Table 8: "N = 60").
-SWEEP_PARAMETERS: dict[tuple[str, str], str] = {("rdhrl", "n_clusters"): "N"}
-# (x, y) of the probability-of-improvement and paired comparisons each preset reports.
-COMPARISONS: dict[str, tuple[str, str]] = {
-    "main": ("rdhrl", "hiql"),
-    "ablation": ("rdhrl", "hiql"),
-    "hgcbc": ("rdhgcbc", "hgcbc"),
-    "diagnosis": ("rdhrl", "hiql"),
-}
-REFERENCE_PATH = Path(__file__).parent.parent / "reference" / "rdhrl_paper.json"
-
-
-@cache
-def load_reference() -> dict[str, Any]:
-    """The paper's published numbers (harness/reference/rdhrl_paper.json)."""
-    return json.loads(REFERENCE_PATH.read_text())
-
 
 def _paper_task(task: str, paper_tasks: Iterable[str]) -> str | None:
-    """Our task name -> the paper's, ignoring case, a version suffix and a D4RL prefix:
-    "antmaze-large-play-v2" and "D4RL/antmaze/large-play-v1" -> "antmaze-large-play"; None if not reported."""
+    """Our task name -> the paper's, ignoring case, a version suffix and a D4RL prefix ("D4RL/env/task-v1"
+    and "env-task-v2" -> "env-task"); None if the paper does not report it."""
     name = re.sub(r"-v\d+$", "", task.lower().replace("/", "-")).removeprefix("d4rl-")
     return {t.lower(): t for t in paper_tasks}.get(name)
 
 
-def _paper_column(key: str) -> str | None:
-    """The paper's column for one of ours: "RD-HRL" for rdhrl, "N = 60" for rdhrl[n_clusters=60]."""
+def _paper_column(key: str, paper: Paper) -> str | None:
+    """The paper's column for one of ours: the algorithm's display name, or "P = 60" for algo[field=60] when
+    the paper calls that config field P (`Paper.sweep_parameters`)."""
     algo, overrides = _split_key(key)
     if not overrides:
         return DISPLAY_NAMES.get(algo)
@@ -74,14 +38,14 @@ def _paper_column(key: str) -> str | None:
     if len(items) != 1:
         return None
     ((name, value),) = items.items()
-    parameter, number = SWEEP_PARAMETERS.get((algo, name)), _number(value)
+    parameter, number = paper.sweep_parameters.get((algo, name)), _number(value)
     return None if parameter is None or number is None else f"{parameter} = {number:g}"
 
 
-def _published(key: str, preset: str, tasks: Iterable[str]) -> dict[str, dict[str, float | None]]:
-    column, found = _paper_column(key), {}
-    for table in PAPER_TABLES[preset]:
-        scores = load_reference()["tables"][table]["scores"].get(column, {})
+def _published(key: str, paper: Paper, preset: Preset, tasks: Iterable[str]) -> dict[str, dict[str, float | None]]:
+    column, found = _paper_column(key, paper), {}
+    for table in preset.tables:
+        scores = paper.reference["tables"][table]["scores"].get(column, {})
         for task in tasks:
             entry = scores.get(_paper_task(task, scores) or "")
             if entry is not None and task not in found:
@@ -90,18 +54,18 @@ def _published(key: str, preset: str, tasks: Iterable[str]) -> dict[str, dict[st
 
 
 def add_reference(table: pd.DataFrame, preset: str) -> pd.DataFrame:
-    """Append the paper's numbers as "X (published)" columns, for the measured columns the paper reports.
+    """Append the numbers of the preset's paper as "X (published)" columns, for the measured columns it reports.
 
-    Numbers come from the preset's tables (PAPER_TABLES), first match per task; tasks the paper does not
+    Numbers come from the preset's tables (`Preset.tables`), first match per task; tasks the paper does not
     report stay NaN, and a column the paper never reports for these tasks is not added. Published cells
     have n = n_expected = NaN (never marked) and are not part of bolding.
     """
-    _check(preset, tuple(PAPER_TABLES), "preset")
     if table.index.name == "algo":
         return _transpose(add_reference(_transpose(table), preset))
+    paper, chosen = find_preset(preset)
     added: dict[tuple[str, str], pd.Series] = {}
     for key in _measured(table["mean"].columns):
-        found = _published(key, preset, table.index)
+        found = _published(key, paper, chosen, table.index)
         if not found:
             continue
         cells = {stat: pd.Series(np.nan, index=table.index) for stat in STATS}
@@ -119,13 +83,12 @@ def add_reference(table: pd.DataFrame, preset: str) -> pd.DataFrame:
 
 def reference_caption(preset: str, table: pd.DataFrame) -> str:
     """The caption sentence for the published columns `add_reference` added (or did not)."""
+    paper, chosen = find_preset(preset)
     if not any(k.endswith(PUBLISHED) for k in _task_rows(table)["mean"].columns):
-        return (
-            "The RD-HRL paper reports none of these tasks for these columns, so no published column is shown."
-        )
-    tables = ", ".join(t.replace("table", "Table ") for t in PAPER_TABLES[preset])
+        return f"The {paper.title} reports none of these tasks for these columns, so no published column is shown."
+    tables = ", ".join(t.replace("table", "Table ") for t in chosen.tables)
     return (
-        f"Published columns: RD-HRL paper ({tables}), mean ± std as printed; they are not bolded and do not "
+        f"Published columns: {paper.title} ({tables}), mean ± std as printed; they are not bolded and do not "
         "count in the task's maximum."
     )
 

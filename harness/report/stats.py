@@ -85,7 +85,7 @@ def aggregate_intervals(
 
 def probability_of_improvement(
     scores: pd.DataFrame,
-    algo_x: str = "rdhrl",
+    algo_x: str,
     baselines: Sequence[str] | None = None,
     reps: int = 2000,
     seed: int = 0,
@@ -114,7 +114,7 @@ def probability_of_improvement(
     )
 
 
-def paired_comparison(scores: pd.DataFrame, a: str = "rdhrl", b: str = "hiql") -> pd.DataFrame:
+def paired_comparison(scores: pd.DataFrame, a: str, b: str) -> pd.DataFrame:
     """Per task, the mean difference a - b over seeds both have (paired by seed id), with the 95% CI and
     p-value of a paired t-test (scipy.stats.ttest_rel). Fewer than 2 pairs: CI and p are NaN; identical
     differences: the CI is that difference and p is NaN."""
