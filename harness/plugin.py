@@ -1,6 +1,7 @@
 """The algorithm plugin contract.
 
-A plugin is an `Algorithm` value exposed through the entry-point group `harness.algorithms`:
+A plugin is an `Algorithm` value exposed through the entry-point group `harness.algorithms`. Its callables
+(typed by the Protocols below; arguments are passed by position):
 
     init(key, spec, config)                    -> state
     update(state, batch)                       -> (state, metrics)     pure, jittable
@@ -14,32 +15,53 @@ Optional hooks:
     act_step(state, memory, obs, goal, key, temperature) -> (actions, memory, targets)
     report_prepared(dataset, prepared, config, out) -> str             figure + summary of `prepare`'s output
 
-`act_init` / `act_step` give a policy memory across the steps of an episode (e.g. RD-HRL holds its
-decision-level target g^TI until it is reached). Both are batched and pure (jitted like `act`);
-`memory` is any pytree with a leading batch axis. `targets` is a dict of named intermediate
-targets in observation space, each (batch, obs_dim) (RD-HRL: {"g^TI": ...}); `harness rollouts`
-draws them over time. With the hooks, evaluation uses `act_step`; without them, `act`.
-`report_prepared` draws what `prepare` made into `out` and returns a text summary (RD-HRL: the
-transition regions, paper Fig. 4); `harness data regions` calls it on the output of the same
-`prepare`, with the same per-task settings and `--set` overrides, that training uses.
+`act_init` / `act_step` (always both) give a policy memory across the steps of an episode (e.g. a
+decision-level target held until it is reached). Both are batched and pure (jitted like `act`); `memory`
+is any pytree with a leading batch axis. `targets` is a dict of named intermediate targets in observation
+space, each (batch, obs_dim); `harness rollouts` draws them over time. With the hooks, evaluation uses
+`act_step`; without them, `act`. `report_prepared` draws what `prepare` made into `out` and returns a text
+summary; `harness data regions` calls it on the output of the same `prepare`, with the same per-task
+settings and `--set` overrides, that training uses.
 
-`configs[profile]` are frozen dataclasses with the plugin's defaults per profile. The engine owns
-jit, lax.scan, vmap over seeds, checkpoints and NaN detection; a plugin with `jax=False` (e.g. a
-PyTorch one) gets numpy batches, one `update` per call, and nothing jitted.
+The engine owns jit, lax.scan, vmap over seeds, checkpoints and NaN detection, and assumes:
+
+- `configs[profile]` are frozen, hashable dataclasses (tuples, not lists): a config is a static argument
+  of `jax.jit` and a key of the compiled-program cache (harness.train), overrides apply through
+  `dataclasses.replace`, and `dataclasses.asdict` records it in the manifest and the prepare cache key.
+- `sample` is always traced by JAX, also for `jax=False` plugins (harness.train jits it with the config
+  static): write it with jax.numpy / jax.random over `tables`, the device arrays of the dataset plus
+  `prepare`'s tables.
+- For a JAX plugin (`jax=True`), `init` returns a pytree whose `state.params` holds the parameters: the
+  NaN/Inf check after each chunk of updates reads `state.params` only. `update` runs inside `lax.scan`
+  under `jit`, its metrics a dict of scalars, each checked finite at every update. A seed group calls
+  `init` under `vmap` over the keys.
+- For `jax=False` (e.g. a PyTorch plugin), `init`, `update` and `act` run on the host: `update` once per
+  batch, with numpy batches, its metrics turned into floats; the state is anything.
+- Every state is pickled (after `jax.device_get`) into checkpoints.
+
+Each assumption the engine can check is checked where it first applies, as one HarnessError line:
+callables and configs when the `Algorithm` is constructed (so a broken plugin fails to load), the state
+after `init` (`check_state`), the tracing of `sample` before training (`check_sample`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import typing
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import Any, Protocol
 
+import jax
 import numpy as np
 
 from harness.data.dataset import GoalDataset
+from harness.data.samplers import Tables
 from harness.errors import HarnessError
+
+Batch = Mapping[str, Any]  # name -> array with a leading batch axis
 
 
 @dataclass(frozen=True)
@@ -59,30 +81,155 @@ class Prepared:
     info: Mapping[str, Any] = field(default_factory=dict)
 
 
+class Init(Protocol):
+    def __call__(self, key: jax.Array, spec: Spec, config: Any, /) -> Any: ...
+
+
+class Update(Protocol):
+    def __call__(self, state: Any, batch: Batch, /) -> tuple[Any, Mapping[str, Any]]: ...
+
+
+class Act(Protocol):
+    def __call__(self, state: Any, obs: jax.Array, goal: jax.Array, key: jax.Array, temperature: float, /) -> Any: ...
+
+
+class Sample(Protocol):
+    def __call__(self, key: jax.Array, tables: Tables, config: Any, /) -> Batch: ...
+
+
+class Prepare(Protocol):
+    def __call__(self, dataset: GoalDataset, config: Any, /) -> Prepared: ...
+
+
+class ActInit(Protocol):
+    def __call__(self, state: Any, obs: jax.Array, goal: jax.Array, /) -> Any: ...
+
+
+class ActStep(Protocol):
+    def __call__(
+        self, state: Any, memory: Any, obs: jax.Array, goal: jax.Array, key: jax.Array, temperature: float, /
+    ) -> tuple[Any, Any, Mapping[str, jax.Array]]: ...
+
+
+class ReportPrepared(Protocol):
+    def __call__(self, dataset: GoalDataset, prepared: Prepared, config: Any, out: Path, /) -> str: ...
+
+
 @dataclass(frozen=True)
 class Algorithm:
+    """A plugin: its callables (the Protocols above), a config per profile, and whether the engine may jit it;
+    checked against the contract when constructed."""
+
     name: str
     description: str
     configs: Mapping[str, Any]  # profile -> frozen config dataclass
-    init: Callable[..., Any]
-    update: Callable[..., Any]
-    act: Callable[..., Any]
-    sample: Callable[..., Any]
-    prepare: Callable[[GoalDataset, Any], Prepared] | None = None
-    act_init: Callable[..., Any] | None = None
-    act_step: Callable[..., Any] | None = None
-    report_prepared: Callable[..., str] | None = None
+    init: Init
+    update: Update
+    act: Act
+    sample: Sample
+    prepare: Prepare | None = None
+    act_init: ActInit | None = None
+    act_step: ActStep | None = None
+    report_prepared: ReportPrepared | None = None
     jax: bool = True
     display_name: str = ""  # the name tables and figures show (e.g. the paper's); default: `name`
 
     def __post_init__(self) -> None:
         if not self.display_name:
             object.__setattr__(self, "display_name", self.name)
+        problem = _callable_problem(self) or _config_problem(self.configs)
+        if problem:
+            raise HarnessError(f"algorithm {self.name!r} breaks the plugin contract: {problem}")
 
     def config(self, profile: str, overrides: Mapping[str, Any] | None = None) -> Any:
         if profile not in self.configs:
             raise HarnessError(f"algorithm {self.name!r} has no profile {profile!r}; valid: {', '.join(self.configs)}")
         return apply_overrides(self.configs[profile], overrides or {}, owner=self.name)
+
+
+# Algorithm's callable fields and the Protocol each follows; required = the fields without a default.
+CALLABLES: dict[str, type] = {
+    "init": Init, "update": Update, "act": Act, "sample": Sample, "prepare": Prepare, "act_init": ActInit,
+    "act_step": ActStep, "report_prepared": ReportPrepared,
+}
+REQUIRED = tuple(
+    f.name for f in dataclasses.fields(Algorithm) if f.name in CALLABLES and f.default is dataclasses.MISSING
+)
+
+
+def _parameters(protocol: type) -> list[str]:
+    """The arguments a Protocol's `__call__` takes, without `self`."""
+    return list(inspect.signature(protocol.__call__).parameters)[1:]
+
+
+def _takes(fn: Any, count: int) -> bool:
+    """Can `fn` be called with `count` positional arguments? (True where Python cannot tell.)"""
+    try:
+        inspect.signature(fn).bind(*range(count))
+    except TypeError:
+        return False
+    except ValueError:  # no signature to read (e.g. a C function)
+        return True
+    return True
+
+
+def _callable_problem(algo: Algorithm) -> str | None:
+    """What is wrong with the plugin's callables, or None: a required one missing, one that is not callable
+    or takes other arguments than its Protocol, one of act_init / act_step without the other."""
+    for name, protocol in CALLABLES.items():
+        fn, params = getattr(algo, name), _parameters(protocol)
+        if fn is None and name in REQUIRED:
+            return f"{name} is missing (required: {', '.join(REQUIRED)})"
+        if fn is None:
+            continue
+        if not callable(fn):
+            return f"{name} must be a callable ({', '.join(params)}), not {type(fn).__name__}"
+        if not _takes(fn, len(params)):
+            return f"{name} must take {len(params)} positional arguments ({', '.join(params)})"
+    if (algo.act_init is None) != (algo.act_step is None):
+        return "act_init and act_step come together (one of them is None)"
+    return None
+
+
+def _config_problem(configs: Mapping[str, Any]) -> str | None:
+    """What is wrong with the profiles' configs, or None: no profile, or a config that is not a frozen,
+    hashable dataclass instance."""
+    if not configs:
+        return "configs names no profile"
+    for profile, config in configs.items():
+        what = f"configs[{profile!r}] ({type(config).__name__})"
+        if not dataclasses.is_dataclass(config) or isinstance(config, type):
+            return f"{what} must be a dataclass instance"
+        if not config.__dataclass_params__.frozen:
+            return f"{what} must be a frozen dataclass: @dataclass(frozen=True)"
+        try:
+            hash(config)
+        except TypeError as exc:
+            return f"{what} must be hashable (tuples, not lists): {exc}"
+    return None
+
+
+def check_state(algo: Algorithm, state: Any) -> Any:
+    """`state` as returned by `algo.init`, once checked: a JAX plugin's state has `params` (the NaN check's)."""
+    if algo.jax and not hasattr(state, "params"):
+        raise HarnessError(
+            f"algorithm {algo.name!r} breaks the plugin contract: init returned a {type(state).__name__} without "
+            "`params`; a JAX plugin's state holds its parameters as `state.params` (the NaN/Inf check reads them)"
+        )
+    return state
+
+
+def check_sample(algo: Algorithm, tables: Tables, config: Any) -> None:
+    """Trace `algo.sample` once, abstractly: JAX traces it for every plugin, so code it cannot trace (numpy on
+    the key or tables, Python branches on their values) is one HarnessError line here, before training."""
+    try:
+        jax.eval_shape(lambda key, t: algo.sample(key, t, config), jax.random.PRNGKey(0), tables)
+    except (jax.errors.JAXTypeError, jax.errors.JAXIndexError) as exc:
+        first = str(exc).strip().splitlines()[0]
+        raise HarnessError(
+            f"algorithm {algo.name!r} breaks the plugin contract: sample cannot be traced by JAX (it is, even "
+            f"with jax=False): {type(exc).__name__}: {first}"
+        ) from exc
 
 
 def _coerce(value: Any, annotation: Any, name: str) -> Any:

@@ -20,7 +20,7 @@ import numpy as np
 from harness.data.samplers import Tables, numpy_batch
 from harness.errors import HarnessError
 from harness.paths import atomic_path
-from harness.plugin import Algorithm, Spec
+from harness.plugin import Algorithm, Spec, check_sample, check_state
 
 _COMPILED: dict[tuple, Callable[..., Any]] = {}
 
@@ -52,6 +52,7 @@ class Trainer:
     vmap_seeds: bool = False
 
     def __post_init__(self) -> None:
+        check_sample(self.algo, self.tables, self.config)
         if self.algo.jax:
             key = (self.algo.name, self.config, self.chunk, self.vmap_seeds)
             if key not in _COMPILED:  # cells of the same config in one process share the program
@@ -127,9 +128,9 @@ def init_state(algo: Algorithm, spec: Spec, config: Any, seed: int | list[int]) 
     if isinstance(seed, list):
         keys = jnp.stack([jax.random.PRNGKey(s) for s in seed])
         init_keys, train_keys = jax.vmap(jax.random.split, out_axes=1)(keys)
-        return jax.vmap(lambda k: algo.init(k, spec, config))(init_keys), train_keys
+        return check_state(algo, jax.vmap(lambda k: algo.init(k, spec, config))(init_keys)), train_keys
     init_key, train_key = jax.random.split(jax.random.PRNGKey(seed))
-    return algo.init(init_key, spec, config), train_key
+    return check_state(algo, algo.init(init_key, spec, config)), train_key
 
 
 def save_checkpoint(path: Path, state: Any, key: jax.Array, step: int) -> None:
