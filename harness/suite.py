@@ -28,7 +28,6 @@ class Profile:
     train_steps: int
     eval_every: int
     eval_episodes: int  # per evaluation task
-    dataset: dict[str, Any] = field(default_factory=dict)  # suite-specific dataset size options
 
 
 @dataclass(frozen=True)
@@ -77,6 +76,15 @@ class Suite(Protocol):
 
     def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
         """Per-task hyper-parameter overrides the papers use (e.g. HIQL waysteps 50 on ultra)."""
+
+
+def default_tasks(suite: Suite) -> tuple[tuple[str, ...], str | None]:
+    """The tasks a run without `--tasks` uses, and a line saying why (None: all the suite's tasks).
+
+    A suite may define `default_tasks() -> (tasks, line)`, e.g. antmaze: the D4RL tasks whose files
+    are present, else the tasks it generates itself."""
+    hook = getattr(suite, "default_tasks", None)
+    return hook() if hook is not None else (tuple(suite.tasks), None)
 
 
 def paper_scale_profiles(cpu_eval_episodes: int = 10) -> dict[str, Profile]:

@@ -1,4 +1,13 @@
-"""D4RL AntMaze suite: antmaze-{medium,large}-{diverse,play} (Minari) and antmaze-ultra-{diverse,play} (D4RL HDF5).
+"""AntMaze: the paper's D4RL tasks where their files are placed, and OGBench-protocol tasks generated here.
+
+Generated (work on a fresh machine, no download): antmaze-{medium,large,giant,ultra}-{navigate,stitch},
+OGBench's locomaze protocol (suites/locomaze.py) with the ant expert trained here
+(suites/ant_expert.py, shipped in suites/data/ant_expert.npz): 29-dim observations (xy, z, orientation,
+8 joints, 14 velocities), full-observation goals, OGBench's 5 evaluation tasks, success within 0.5.
+A run without `--tasks` uses the D4RL tasks whose files are present, else the generated ones
+(`default_tasks`), and says which in its first line.
+
+D4RL: antmaze-{medium,large}-{diverse,play} (Minari) and antmaze-ultra-{diverse,play} (D4RL HDF5).
 
 Observations (and goals) are 29-dim, as in the RD-HRL paper and HIQL: the ant's xy followed by the
 27-dim proprioceptive observation (z, orientation quaternion, 8 joint angles, 14 velocities). The goal
@@ -41,14 +50,12 @@ cell's centre plus uniform[0, 1) plus uniform[0, 0.5) per axis (D4RL's `goal_sam
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import socket
 import threading
 import urllib.parse
 import urllib.request
 from dataclasses import dataclass
-from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
@@ -58,17 +65,39 @@ from harness.data.dataset import GoalDataset
 from harness.errors import DatasetError, HarnessError
 from harness.paths import atomic_path, data_dir
 from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
+from suites import locomaze
+from suites.locomaze import ultra_layout
 from suites.settings import SettingsTable, resolve_settings
 
 MAZES = ("medium", "large", "ultra")
 KINDS = ("diverse", "play")
-TASKS = tuple(f"antmaze-{m}-{k}" for m in MAZES for k in KINDS)
-# Per-(task, family) settings (suites/settings.py). antmaze-ultra: HIQL's published H = 50 for the
-# whole hierarchical family (RD-HRL's Table 4: "other hyperparameters consistent with HIQL", so its
-# pi^h uses HIQL's H), and GC-IQL's ultra settings from HIQL's README.
+D4RL_TASKS = tuple(f"antmaze-{m}-{k}" for m in MAZES for k in KINDS)
+GENERATED = locomaze.GeneratedMazes(loco="ant", prefix="antmaze", directory="antmaze", goal_dims=None)
+TASKS = D4RL_TASKS + GENERATED.tasks
+# Per-(task, family) settings (suites/settings.py), applied in order.
+# D4RL antmaze-ultra: HIQL's published H = 50 for the whole hierarchical family (RD-HRL's Table 4:
+# "other hyperparameters consistent with HIQL", so its pi^h uses HIQL's H), and GC-IQL's ultra
+# settings from HIQL's README. The generated antmaze-ultra-{navigate,stitch} share the layout, and H.
+# Generated tasks: OGBench's HIQL settings for its antmaze datasets (impls/hyperparameters.sh): AWR
+# temperatures 3 / 3, high-level goals half random on stitch (none on navigate), discount 0.995 on
+# giant (and on ultra, the same size). RD-HRL's TRE as on the point mazes (the same data protocol
+# walks every corridor both ways; see suites/pointmaze.py).
+GENERATED_SETTINGS: SettingsTable = (
+    ("antmaze-*-navigate", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
+    ("antmaze-*-stitch", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
+    ("antmaze-*-navigate", "hierarchical", {"high_p_randomgoal": 0.0}),
+    ("antmaze-*-stitch", "hierarchical", {"high_p_randomgoal": 0.5}),
+    ("antmaze-giant-*", "hierarchical", {"discount": 0.995}),
+    ("antmaze-ultra-navigate", "hierarchical", {"discount": 0.995}),
+    ("antmaze-ultra-stitch", "hierarchical", {"discount": 0.995}),
+    *((f"antmaze-{maze}-{kind}", "rdhrl", {"n_clusters": n, "min_future_clusters": 4})
+      for maze, n in locomaze.RDHRL_MAZE_TRE.items() for kind in locomaze.DATASET_TYPES),
+)
 ALGO_SETTINGS: SettingsTable = (
     ("antmaze-ultra-*", "hierarchical", {"waysteps": 50}),
-    ("antmaze-ultra-*", "gciql", {"discount": 0.995, "expectile": 0.7, "alpha": 1.0}),
+    ("antmaze-ultra-diverse", "gciql", {"discount": 0.995, "expectile": 0.7, "alpha": 1.0}),
+    ("antmaze-ultra-play", "gciql", {"discount": 0.995, "expectile": 0.7, "alpha": 1.0}),
+    *GENERATED_SETTINGS,
 )
 
 SCALING = 4.0
@@ -106,6 +135,7 @@ D4RL_QVEL_NOISE = 0.1  # 0.1 * N(0, 1) on every qvel entry at reset
 
 
 def parse_task(task: str) -> tuple[str, str]:
+    """(maze, kind) of a D4RL task."""
     parts = task.split("-")
     if len(parts) != 3 or parts[0] != "antmaze" or parts[1] not in MAZES or parts[2] not in KINDS:
         raise HarnessError(f"unknown task {task!r}; valid choices: {', '.join(TASKS)}")
@@ -191,10 +221,6 @@ def fetch_url(url: str, dest: Path, timeout: float = 30.0) -> Path:
 
 
 # ---------------------------------------------------------------- mazes and frames
-
-
-def ultra_layout() -> dict[str, Any]:
-    return json.loads(files("suites").joinpath("data/antmaze-ultra-layout.json").read_text())
 
 
 def ultra_d4rl_map() -> list[list[Any]]:
@@ -349,6 +375,14 @@ class AntMazeEvalEnv:
 # ---------------------------------------------------------------- the suite
 
 
+def d4rl_present(task: str) -> bool:
+    """Whether the D4RL data of `task` are in place (Minari's folder, or the ultra HDF5 file)."""
+    maze, kind = parse_task(task)
+    if maze == "ultra":
+        return ultra_path(kind).is_file()
+    return (minari_location() / MINARI_IDS[task] / "data" / "metadata.json").is_file()
+
+
 def ultra_path(kind: str) -> Path:
     name = ultra_layout()["datasets"][ULTRA_KIND_TO_DATASET[kind]].split()[0]
     return data_dir() / "antmaze-ultra" / name
@@ -363,17 +397,43 @@ def _convert_xy(array: np.ndarray, offset: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class AntMazeSuite:
     name: str = "antmaze"
-    description: str = "D4RL AntMaze medium/large (Minari) and ultra (D4RL HDF5), 29-dim goals, fixed D4RL goal"
+    description: str = ("ant in mazes: OGBench-protocol navigate/stitch data generated here (medium/large/giant/"
+                        "ultra), and the paper's D4RL files (Minari medium/large, ultra HDF5) where placed")
     tasks: tuple[str, ...] = TASKS
+    experts: tuple[str, ...] = ("ant",)
 
     @property
     def profiles(self) -> dict[str, Profile]:
-        return paper_scale_profiles()
+        # cpu: 50k updates, evaluated every 10k on 5 tasks x 10 episodes, sized for a HIQL cell of about
+        # ten minutes on this project's 2-core reference machine (measured, with the learning curve
+        # against OGBench's 1M-update numbers, in reports/antmaze-cpu-calibration.md).
+        cpu = Profile("cpu", train_steps=50_000, eval_every=10_000, eval_episodes=10)
+        return {**paper_scale_profiles(), "cpu": cpu}
+
+    def train_expert(self, name: str, out: Path | None, seed: int, train_steps: int | None) -> str:
+        """`harness data expert ant`: retrain the data-collection ant (suites/ant_expert.py), gate it, ship it."""
+        from suites import ant_expert
+
+        card = ant_expert.retrain(out, seed=seed, train_steps=train_steps)
+        final = card["training"]["evaluations"][-1]
+        return (f"ant expert: directional return {final['return_mean']:.1f} +- {final['return_std']:.1f} over "
+                f"{final['episodes']} episodes; oracle-driven success {card['quality_gate']['oracle_success']}; "
+                f"wrote {out or ant_expert.shipped_path()}")
+
+    def default_tasks(self) -> tuple[tuple[str, ...], str]:
+        """The D4RL tasks whose files are here, else the generated tasks; and a line saying which."""
+        present = tuple(t for t in D4RL_TASKS if d4rl_present(t))
+        if present:
+            return present, f"antmaze: D4RL files found for {', '.join(present)}; running those (the paper's data)"
+        return GENERATED.tasks, ("antmaze: no D4RL files here; running the OGBench-protocol tasks generated "
+                                 "offline with the shipped ant expert (--tasks picks others)")
 
     def _hint(self, task: str) -> str:
         return f"run `harness data fetch {task}` where there is network"
 
     def dataset(self, task: str, profile: str) -> GoalDataset:
+        if GENERATED.owns(task):
+            return GENERATED.generate(task, profile)
         maze, kind = parse_task(task)
         meta = {"suite": self.name, "task": task, "profile": profile, "xy_frame": "gymnasium-robotics",
                 "env_id": ENV_IDS[task], "maze_unit": SCALING}
@@ -402,6 +462,8 @@ class AntMazeSuite:
         )
 
     def fetch(self, task: str) -> Path:
+        if GENERATED.owns(task):
+            raise HarnessError(f"{task} is generated here, not downloaded; run `harness data generate {task}`")
         maze, kind = parse_task(task)
         if maze != "ultra":
             return fetch_minari(MINARI_IDS[task])
@@ -409,18 +471,21 @@ class AntMazeSuite:
         return dest if dest.is_file() else fetch_url(ULTRA_URL.format(name=dest.name), dest)
 
     def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:
+        if GENERATED.owns(task):
+            return GENERATED.eval_tasks(task)
         parse_task(task)
         return (EvalTask("d4rl-goal"),)
 
-    def make_env(self, task: str) -> AntMazeEvalEnv:
-        return AntMazeEvalEnv(task)
+    def make_env(self, task: str) -> AntMazeEvalEnv | locomaze.LocoMazeEvalEnv:
+        return GENERATED.make_env(task) if GENERATED.owns(task) else AntMazeEvalEnv(task)
 
     def score(self, progress: np.ndarray) -> float:
         return default_score(progress)
 
     def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
         """The rows of ALGO_SETTINGS that match `task` and `algo`'s family."""
-        parse_task(task)
+        if not GENERATED.owns(task):
+            parse_task(task)
         return resolve_settings(ALGO_SETTINGS, task, algo)
 
 

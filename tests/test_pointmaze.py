@@ -5,9 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from harness.data.maze_oracle import MazeOracle, bfs_distances, vertex_cells
-from suites import pointmaze
-from suites.pointmaze import SUITE, generate_arrays, make_maze
+from suites import locomaze, pointmaze
+from suites.maze_oracle import MazeOracle, bfs_distances, vertex_cells
+from suites.pointmaze import SUITE, generate_arrays
+
+
+def make_maze(maze: str):  # noqa: ANN201
+    return locomaze.make_maze("point", maze)
 
 
 def _cells(env, xy: np.ndarray) -> np.ndarray:  # noqa: ANN001
@@ -29,7 +33,7 @@ def test_noise_free_oracle_reaches_stitch_goals() -> None:
     env = make_maze("medium")
     oracle = MazeOracle(env.maze_map)
     obs = arrays["observations"].reshape(40, 201, 2)
-    reached = [oracle.distance(env.xy_to_ij(ep[0]), env.xy_to_ij(ep[-1])) == pointmaze.STITCH_CELLS for ep in obs]
+    reached = [oracle.distance(env.xy_to_ij(ep[0]), env.xy_to_ij(ep[-1])) == locomaze.STITCH_CELLS for ep in obs]
     assert np.mean(reached) >= 0.95
 
 
@@ -52,10 +56,10 @@ def test_generation_is_deterministic_and_worker_independent() -> None:
 
 def test_stitch_episodes_are_short_and_navigate_long() -> None:
     for profile in ("paper", "cpu"):
-        nav_eps, nav_len = pointmaze.dataset_size("medium", "navigate", profile)
-        st_eps, st_len = pointmaze.dataset_size("medium", "stitch", profile)
+        nav_eps, nav_len = locomaze.dataset_size("medium", "navigate", profile)
+        st_eps, st_len = locomaze.dataset_size("medium", "stitch", profile)
         assert (nav_eps, nav_len, st_eps, st_len) == (1000, 1001, 5000, 201)
-        assert pointmaze.dataset_size("giant", "navigate", profile) == (500, 2001)
+        assert locomaze.dataset_size("giant", "navigate", profile) == (500, 2001)
 
 
 def test_suite_dataset_is_cached_and_in_ogbench_format(medium_stitch, session_home) -> None:  # noqa: ANN001
@@ -74,12 +78,12 @@ def test_suite_dataset_is_cached_and_in_ogbench_format(medium_stitch, session_ho
 
 def test_ultra_layout_and_eval_tasks() -> None:
     env = make_maze("ultra")
-    np.testing.assert_array_equal(env.maze_map, pointmaze.ultra_maze_map())
-    layout = pointmaze.ultra_layout()["maze_map"]
+    np.testing.assert_array_equal(env.maze_map, locomaze.ultra_maze_map())
+    layout = locomaze.ultra_layout()["maze_map"]
     start = next((i, j) for i, row in enumerate(layout) for j, v in enumerate(row) if v == "R")
     goal = next((i, j) for i, row in enumerate(layout) for j, v in enumerate(row) if v == "G")
-    assert pointmaze.ULTRA_EVAL_TASKS[0] == (start, goal)
-    for a, b in pointmaze.ULTRA_EVAL_TASKS:
+    assert locomaze.ULTRA_EVAL_TASKS[0] == (start, goal)
+    for a, b in locomaze.ULTRA_EVAL_TASKS:
         assert env.maze_map[a] == 0 and env.maze_map[b] == 0 and bfs_distances(env.maze_map, a)[b] > 0
     assert len(SUITE.eval_tasks("pointmaze-ultra-navigate")) == 5
 

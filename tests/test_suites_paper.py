@@ -111,7 +111,7 @@ def _place_ant(env: A.AntMazeEvalEnv, xy: np.ndarray) -> None:
 
 
 def test_antmaze_tasks_env_ids_and_overrides() -> None:
-    assert A.SUITE.tasks == ("antmaze-medium-diverse", "antmaze-medium-play", "antmaze-large-diverse",
+    assert A.D4RL_TASKS == ("antmaze-medium-diverse", "antmaze-medium-play", "antmaze-large-diverse",
                              "antmaze-large-play", "antmaze-ultra-diverse", "antmaze-ultra-play")
     assert A.MINARI_IDS["antmaze-large-play"] == "D4RL/antmaze/large-play-v1"
     assert A.ENV_IDS["antmaze-medium-diverse"] == "AntMaze_Medium_Diverse_GR-v4"

@@ -1,4 +1,4 @@
-"""BFS shortest-path oracle over maze cells (OGBench's pointmaze data protocol), as lookup tables.
+"""BFS shortest-path oracle over maze cells (OGBench's locomaze data protocol: pointmaze and antmaze), as lookup tables.
 
 OGBench's generator runs a BFS at every environment step; the tables here hold the same answers
 (distance from every cell to every goal cell) computed once, so generation costs only physics.

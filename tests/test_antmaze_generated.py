@@ -1,0 +1,136 @@
+"""Antmaze on a fresh machine: the shipped ant expert, OGBench-protocol generation, the offline task list."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness.data.loaders import load_ogbench_npz
+from suites import ant_expert, locomaze
+from suites import antmaze as A
+from tests.test_grid import harness
+
+pytestmark = pytest.mark.filterwarnings("ignore::UserWarning", "ignore::DeprecationWarning")
+
+
+@pytest.fixture
+def offline(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """No D4RL files anywhere, and an empty $HARNESS_HOME."""
+    monkeypatch.setenv("HARNESS_HOME", str(tmp_path / "home"))
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    return tmp_path
+
+
+def _displacement(expert: ant_expert.ExpertPolicy, direction: np.ndarray, steps: int = 100) -> np.ndarray:
+    env = ant_expert.make_online_env(seed=3)
+    ob, _ = env.reset(seed=3)
+    start = env.unwrapped.data.qpos[:2].copy()
+    for _ in range(steps):
+        ob, _, terminated, _, _ = env.step(expert(ob[None, :-2], direction[None])[0])
+        assert not terminated, "the expert flipped the ant"
+    return env.unwrapped.data.qpos[:2] - start
+
+
+@pytest.mark.parametrize("angle", [0.0, 2.0, 4.0])
+def test_shipped_expert_walks_the_commanded_direction(angle: float) -> None:
+    expert = ant_expert.ExpertPolicy()
+    direction = np.array([np.cos(angle), np.sin(angle)], np.float32)
+    moved = _displacement(expert, direction)
+    along = float(moved @ direction)
+    across = abs(float(moved @ np.array([-direction[1], direction[0]])))
+    assert along > 2.0 and across < along / 2, (moved, direction)  # 100 steps = 10 s of ant time
+
+
+def test_shipped_expert_card_records_how_it_was_made() -> None:
+    card = ant_expert.ExpertPolicy().card
+    assert card["command"].startswith("harness data expert ant") and card["git_revision"]
+    assert card["config"]["train_steps"] == 400_000 and card["config"]["lr"] == 1e-4
+    gate = card["quality_gate"]["oracle_success"]
+    assert set(gate) == {"medium", "large"} and min(gate.values()) >= ant_expert.GATE_THRESHOLD
+
+
+def test_generation_is_deterministic_and_worker_independent() -> None:
+    task = "antmaze-medium-navigate"
+    a = locomaze.generate_arrays(task, "ant", "medium", "navigate", (4, 40), workers=1, progress=False)
+    b = locomaze.generate_arrays(task, "ant", "medium", "navigate", (4, 40), workers=2, progress=False)
+    c = locomaze.generate_arrays(task, "ant", "medium", "navigate", (4, 40), seed=1, workers=1, progress=False)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+    assert not np.array_equal(a["observations"], c["observations"])
+    assert a["observations"].shape == (160, 29) and a["actions"].shape == (160, 8)
+    assert np.abs(a["actions"]).max() <= 1.0
+    np.testing.assert_allclose(a["observations"][:, :15], a["qpos"], atol=1e-6)  # OGBench's layout: qpos, qvel
+
+
+def test_generated_dataset_round_trips_through_the_ogbench_loader(offline: Path) -> None:
+    data = A.SUITE.dataset("antmaze-medium-stitch", "smoke")
+    episodes, steps = locomaze.dataset_size("medium", "stitch", "smoke")
+    assert data.num_episodes == episodes and data.obs_dim == 29 and data.goal_dims is None
+    path = A.GENERATED.dataset_path("antmaze-medium-stitch", "smoke")
+    raw = load_ogbench_npz(path.with_name(path.stem + "-ogbench.npz"))
+    np.testing.assert_array_equal(raw.observations, data.observations)
+    np.testing.assert_array_equal(raw.actions, data.actions)
+    np.testing.assert_array_equal(raw.episode_ends, data.episode_ends)
+    assert data.meta["maze_map"] == locomaze.maze_map("ant", "medium").tolist()  # `data plot` draws the walls
+    from ogbench.utils import load_dataset  # OGBench's own loader reads the file as one of its datasets
+
+    theirs = load_dataset(str(path.with_name(path.stem + "-ogbench.npz")))
+    np.testing.assert_array_equal(theirs["observations"], data.observations)
+    np.testing.assert_array_equal(theirs["next_observations"], data.next_observations)
+
+
+def test_tasks_work_offline_and_the_run_says_which(offline: Path, monkeypatch: pytest.MonkeyPatch,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    import harness.grid
+    from harness import cli
+
+    assert set(A.GENERATED.tasks) == {f"antmaze-{m}-{k}" for m in ("medium", "large", "giant", "ultra")
+                                      for k in ("navigate", "stitch")}
+    assert A.SUITE.tasks == A.D4RL_TASKS + A.GENERATED.tasks
+    seen: list = []
+    monkeypatch.setattr(harness.grid, "run_grid", lambda cells, opts, argv: seen.extend(cells) or 0)
+    assert cli.main(["run", "--suite", "antmaze", "--algos", "hiql,rdhrl", "--seeds", "3", "--profile", "cpu",
+                     "--out", str(offline / "run")]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert "no D4RL files" in first and "generated" in first
+    assert {c.task for c in seen} == set(A.GENERATED.tasks) and len(seen) == 8 * 2 * 3
+    # With a D4RL dataset in place, the D4RL tasks run as before.
+    metadata = offline / "minari" / "D4RL/antmaze/medium-diverse-v1" / "data" / "metadata.json"
+    metadata.parent.mkdir(parents=True)
+    metadata.write_text("{}")
+    assert A.SUITE.default_tasks()[0] == ("antmaze-medium-diverse",)
+
+
+def test_generated_task_settings_reach_the_whole_family() -> None:
+    from harness import registry
+
+    for algo in ("hiql", "hgcbc", "rdhrl", "rdhrl-te", "rdhgcbc"):
+        config = registry.get_algorithm(algo).config("cpu", A.SUITE.algo_overrides("antmaze-ultra-stitch", algo))
+        assert (config.waysteps, config.high_p_randomgoal, config.discount) == (50, 0.5, 0.995), algo
+    hiql = registry.get_algorithm("hiql").config("cpu", A.SUITE.algo_overrides("antmaze-large-navigate", "hiql"))
+    assert (hiql.low_alpha, hiql.high_alpha, hiql.high_p_randomgoal, hiql.waysteps) == (3.0, 3.0, 0.0, 25)
+    rdhrl = registry.get_algorithm("rdhrl").config("cpu", A.SUITE.algo_overrides("antmaze-giant-stitch", "rdhrl"))
+    assert (rdhrl.n_clusters, rdhrl.min_future_clusters, rdhrl.discount) == (66, 4, 0.995)
+
+
+def test_oracle_gate_measures_a_controller() -> None:
+    """The gate's measurement on the point mass: following the oracle direction reaches every goal."""
+    assert locomaze.oracle_success_rate("point", "medium", locomaze.controller("point"), episodes_per_task=1) == 1.0
+    assert locomaze.oracle_success_rate("point", "medium", lambda ob, d: -d, episodes_per_task=1) == 0.0
+
+
+def test_sac_trains_a_few_fused_steps() -> None:
+    cfg = ant_expert.SACConfig(train_steps=96, seed_steps=32, num_envs=4, final_eval_episodes=2)
+    params, figures = ant_expert.train(cfg, seed=0, log=lambda _: None)
+    assert figures["updates"] == (96 - 32) + 4 and figures["evaluations"][-1]["episodes"] == 2
+    assert all(np.isfinite(np.asarray(v)).all() for v in params["Dense_0"].values())
+
+
+def test_generated_antmaze_smoke_cell(offline: Path) -> None:
+    proc = harness("run", "--suite", "antmaze", "--tasks", "antmaze-medium-stitch", "--algos", "gcbc", "--seeds", "1",
+                   "--profile", "smoke", "--steps", "100", "--eval-every", "100", "--eval-episodes", "1", "--quiet",
+                   "--out", str(offline / "run"), env={"HARNESS_HOME": str(offline / "home")})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert len(list((offline / "run" / "rows").glob("*/*.json"))) == 1
