@@ -1,12 +1,18 @@
-"""One cell of a grid, end to end: config -> data -> prepare -> train (resumable) -> evaluate -> rows."""
+"""One cell of a grid, or a seed group of cells, end to end: config -> data -> prepare -> train (resumable)
+-> evaluate -> rows."""
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+import traceback
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
 
 from harness.data.dataset import GoalDataset
 from harness.data.samplers import device_tables
@@ -14,7 +20,16 @@ from harness.evaluate import Evaluator
 from harness.plugin import Algorithm, Prepared, Spec
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore, Row
-from harness.train import Trainer, enable_compilation_cache, init_state, load_checkpoint, make_policy, save_checkpoint
+from harness.train import (
+    Trainer,
+    enable_compilation_cache,
+    init_state,
+    load_checkpoint,
+    make_policy,
+    save_checkpoint,
+    seed_slice,
+    stack_seeds,
+)
 
 
 @dataclass(frozen=True)
@@ -56,38 +71,94 @@ def prepare(algo: Algorithm, dataset: GoalDataset, config: Any) -> Prepared:
     return algo.prepare(dataset, config) if algo.prepare is not None else Prepared()
 
 
-Progress = Callable[[dict[str, Any]], None]
+def record_failure(store: ResultsStore, cell: Cell, exc: BaseException) -> None:
+    """Mark `cell` failed with the first line of `exc`, keeping the whole exception in its log."""
+    reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    with open(store.log_path(cell), "a") as log:
+        log.write("".join(traceback.format_exception(exc)))
+    store.mark_failed(cell, reason, {"error_type": type(exc).__name__, "step": getattr(exc, "step", None)})
 
 
-def run_cell(cell: Cell, store: ResultsStore, dataset: GoalDataset, prepared: Prepared, budget: Budget,
-             progress: Progress | None = None) -> dict[str, Any]:
-    """Train and evaluate one cell, resuming from its checkpoint; rows already written are kept."""
-    started = time.time()
-    enable_compilation_cache()
-    algo = get_algorithm(cell.algo)
-    suite = get_suite(cell.suite)
-    config = resolve_config(cell)
-    spec = Spec(dataset.obs_dim, dataset.action_dim, prepared.info)
-    trainer = Trainer(algo, config, device_tables(dataset, dict(prepared.tables)), chunk=budget.chunk_for())
-    evaluator = Evaluator(suite, cell.task, budget.eval_episodes, cell.seed)
-    ckpt = load_checkpoint(store.checkpoint_path(cell))
-    state, key, step = ckpt if ckpt is not None else (*init_state(algo, spec, config, cell.seed), 0)
-    written = store.written_steps(cell)
-    last: dict[str, Any] = {}
-    for eval_step in budget.eval_steps():
-        if eval_step <= step:
-            continue
-        state, key, metrics = trainer.run(state, key, step, eval_step - step)
-        step = eval_step
-        evaluator.count = budget.eval_steps().index(eval_step)  # same env seeds whether resumed or not
-        result = evaluator(make_policy(algo, state))
-        row = Row(cell, step, result.score, final=step == budget.train_steps, per_task=result.per_task,
-                  metrics=metrics, wall_time_s=time.time() - started)
-        if step not in written:
-            store.write_row(row)
-        save_checkpoint(store.checkpoint_path(cell), state, key, step)
-        save_checkpoint(store.step_checkpoint_path(cell.cell_id, step), state, key, step)
-        last = {"step": step, "score": result.score}
-        if progress is not None:
-            progress({"cell_id": cell.cell_id, **last, "total": budget.train_steps})
-    return last
+def common_step(checkpointed: Sequence[set[int]]) -> int:
+    """The latest step every seed of a group has a checkpoint at (0: start afresh)."""
+    return max(set.intersection(*map(set, checkpointed)) | {0})
+
+
+def start_state(store: ResultsStore, cells: Sequence[Cell], algo: Algorithm, spec: Spec, config: Any,
+                grouped: bool) -> tuple[Any, jax.Array, int]:
+    """The group's state, key and step to resume from: every seed's checkpoint at the latest step all
+    have one (a seed that got further restarts from its own checkpoint at that step), else a fresh
+    start; stacked over the seeds for a group, one seed's otherwise."""
+    step = common_step([set(store.checkpoint_steps(c.cell_id)) for c in cells])
+    if step == 0:
+        return (*init_state(algo, spec, config, [c.seed for c in cells] if grouped else cells[0].seed), 0)
+    saved = [load_checkpoint(store.step_checkpoint_path(c.cell_id, step)) for c in cells]
+    if not grouped:
+        return saved[0]
+    return stack_seeds([s for s, _, _ in saved]), jnp.asarray(stack_seeds([k for _, k, _ in saved])), step
+
+
+def drop_diverged(store: ResultsStore, live: list[Cell], diverged: Sequence[Exception | None], state: Any,
+                  key: jax.Array, grouped: bool) -> tuple[list[Cell], Any, jax.Array, list[int]]:
+    """Mark each diverged seed failed; the seeds left, the group's state and key without the others
+    and the indices kept."""
+    for cell, exc in zip(live, diverged):
+        if exc is not None:
+            record_failure(store, cell, exc)
+    keep = [i for i, exc in enumerate(diverged) if exc is None]
+    if grouped and keep and len(keep) < len(live):
+        state, key = seed_slice(state, keep), seed_slice(key, keep)
+    return [live[i] for i in keep], state, key, keep
+
+
+def seed_states(state: Any, key: jax.Array, grouped: bool) -> list[tuple[Any, np.ndarray]]:
+    """Each seed's (state, key) on the host: one entry per seed of a group, or the one seed's."""
+    state, key = jax.device_get(state), np.asarray(key)
+    return [(seed_slice(state, i), key[i]) for i in range(len(key))] if grouped else [(state, key)]
+
+
+def save_evaluation(store: ResultsStore, row: Row, state: Any, key: jax.Array) -> None:
+    """One seed's row and checkpoints at an evaluation step. The row and the step's checkpoint are
+    written once (a resumed seed keeps the ones it wrote first); the latest checkpoint follows."""
+    store.write_row(row)
+    step_path = store.step_checkpoint_path(row.cell.cell_id, row.step)
+    if not step_path.exists():
+        save_checkpoint(step_path, state, key, row.step)
+    save_checkpoint(store.checkpoint_path(row.cell), state, key, row.step)
+
+
+def run_group(cells: Sequence[Cell], store: ResultsStore, dataset: GoalDataset, prepared: Prepared,
+              budget: Budget) -> None:
+    """Train and evaluate seeds of one (task, algorithm, config): a seed group of K > 1 in one vmapped
+    program and one lockstep evaluator, a single seed with the plain ones. Each seed gets exactly the
+    rows, checkpoints and done/failed markers of a cell run alone; a seed that diverges is marked
+    failed and dropped, the others go on. Never raises: a failure marks the seeds still running."""
+    live = list(cells)
+    try:
+        started = time.time()
+        enable_compilation_cache()
+        algo, config, grouped = get_algorithm(cells[0].algo), resolve_config(cells[0]), len(cells) > 1
+        trainer = Trainer(algo, config, device_tables(dataset, dict(prepared.tables)), chunk=budget.chunk_for(),
+                          vmap_seeds=grouped)
+        evaluator = Evaluator(get_suite(cells[0].suite), cells[0].task, budget.eval_episodes, [c.seed for c in cells])
+        spec = Spec(dataset.obs_dim, dataset.action_dim, prepared.info)
+        state, key, step = start_state(store, cells, algo, spec, config, grouped)
+        last: dict[str, dict[str, Any]] = {}
+        for eval_step in [s for s in budget.eval_steps() if s > step]:
+            state, key, metrics, diverged = trainer.run_seeds(state, key, step, eval_step - step)
+            live, state, key, kept = drop_diverged(store, live, diverged, state, key, grouped)
+            if not live:
+                return
+            step, evaluator.count = eval_step, budget.eval_steps().index(eval_step)  # same env seeds when resumed
+            results = evaluator.evaluate(make_policy(algo, state, len(live) if grouped else None),
+                                         [c.seed for c in live])
+            for cell, i, result, one in zip(live, kept, results, seed_states(state, key, grouped)):
+                save_evaluation(store, Row(cell, step, result.score, final=step == budget.train_steps,
+                                           per_task=result.per_task, metrics=metrics[i],
+                                           wall_time_s=time.time() - started), *one)
+                last[cell.cell_id] = {"step": step, "score": result.score}
+        for cell in live:
+            store.mark_done(cell, last.get(cell.cell_id, {}))
+    except Exception as exc:  # the grid goes on; the reason and traceback are kept
+        for cell in live:
+            record_failure(store, cell, exc)

@@ -115,7 +115,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out or f"runs/{args.suite}-{time.strftime('%Y%m%d-%H%M%S')}")
     opts = GridOptions(out=out, address=args.address, cpus=args.cpus, gpus=args.gpus, retries=args.retries,
                        train_steps=args.steps, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
-                       quiet=args.quiet)
+                       quiet=args.quiet, seed_group=args.seed_group)
     return run_grid(cells, opts, sys.argv[1:])
 
 
@@ -168,6 +168,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--algos", required=True, help="comma-separated algorithm names")
     run.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1")
     run.add_argument("--seed-list", help="explicit comma-separated seeds")
+    run.add_argument("--seed-group", type=int, metavar="K",
+                     help="seeds of a cell trained and evaluated together in one vmapped program "
+                          "(default: every seed on a GPU, the CPU's measured default otherwise; printed)")
     run.add_argument("--profile", default="cpu", choices=["paper", "cpu", "smoke"])
     run.add_argument("--out", help="run directory (default runs/<suite>-<timestamp>); re-use it to resume")
     run.add_argument("--set", action="append", help="ALGO.FIELD=V1[,V2...] config override / sweep axis")

@@ -1,5 +1,6 @@
 """Batched evaluation: all episodes of all evaluation tasks step in lockstep, one batched `act`
-call per environment step (the policy sees a fixed-shape batch, so it compiles once)."""
+call per environment step (the policy sees a fixed-shape batch, so it compiles once). A seed
+group's episodes (K seeds x the episodes of one) step in the same lockstep batch."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from harness.suite import EvalEnv, EvalTask, Suite
@@ -16,9 +18,11 @@ Recorder = Callable[[np.ndarray, dict[str, np.ndarray], np.ndarray], None]
 
 
 class Policy(Protocol):
-    """What `rollout` needs of a policy (harness.train.Policy is one)."""
+    """What `rollout` needs of a policy (harness.train.Policy is one). `seeds` is None for one
+    seed's policy, K for a seed group's, which then takes one key per seed."""
 
     targets: dict[str, np.ndarray]
+    seeds: int | None
 
     def reset(self, obs: np.ndarray, goals: np.ndarray) -> None: ...
 
@@ -37,49 +41,85 @@ def episode_seed(cell_seed: int, task_index: int, episode: int, evaluation: int)
     return (cell_seed * 1_000_003 + evaluation * 10_007 + task_index * 101 + episode) % (2**31 - 1)
 
 
-def rollout(
+def split_keys(key: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """`jax.random.split` of a key, or of each of a stack of per-seed keys (the chain each seed
+    would follow alone)."""
+    if key.ndim == 1:
+        new, sub = jax.random.split(key)
+        return new, sub
+    pairs = jax.vmap(jax.random.split)(key)
+    return pairs[:, 0], pairs[:, 1]
+
+
+def rollout_steps(
     policy: Policy, envs: Sequence[EvalEnv], tasks: Sequence[EvalTask], seeds: Sequence[int], key: jax.Array,
     recorder: Recorder | None = None,
-) -> tuple[np.ndarray, int]:
-    """Run one episode in each env (env i on tasks[i] with seeds[i]) in lockstep; final progress.
-
-    `recorder(obs, targets, done)`, if given, sees every step's observations (before acting), the
-    policy's intermediate targets for them and which episodes were already over."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """`rollout`, with the number of env steps of each episode."""
     first = [env.reset(task, seed) for env, task, seed in zip(envs, tasks, seeds)]
     obs = np.stack([o for o, _ in first])
     goals = np.stack([g for _, g in first])
     progress = np.zeros(len(envs))
     done = np.zeros(len(envs), bool)
-    steps = 0
+    steps = np.zeros(len(envs), int)
     policy.reset(obs, goals)
     for _ in range(max(env.max_episode_steps for env in envs)):
-        key, k_act = jax.random.split(key)
+        key, k_act = split_keys(key)
         actions = policy(obs, goals, k_act)
         if recorder is not None:
             recorder(obs.copy(), policy.targets, done.copy())
         for i in np.flatnonzero(~done):
             obs[i], progress[i], done[i] = envs[i].step(actions[i])
-            steps += 1
+            steps[i] += 1
         if done.all():
             break
     return progress, steps
 
 
-class Evaluator:
-    """Evaluates policies on one task of a suite, keeping its environments between evaluations."""
+def rollout(
+    policy: Policy, envs: Sequence[EvalEnv], tasks: Sequence[EvalTask], seeds: Sequence[int], key: jax.Array,
+    recorder: Recorder | None = None,
+) -> tuple[np.ndarray, int]:
+    """Run one episode in each env (env i on tasks[i] with seeds[i]) in lockstep; final progress and
+    the env steps taken. `key` is a key, or one key per seed for a seed group's policy.
 
-    def __init__(self, suite: Suite, task: str, episodes_per_task: int, cell_seed: int) -> None:
-        self.suite, self.task, self.cell_seed = suite, task, cell_seed
+    `recorder(obs, targets, done)`, if given, sees every step's observations (before acting), the
+    policy's intermediate targets for them and which episodes were already over."""
+    progress, steps = rollout_steps(policy, envs, tasks, seeds, key, recorder)
+    return progress, int(steps.sum())
+
+
+class Evaluator:
+    """Evaluates policies on one task of a suite, keeping its environments between evaluations.
+
+    `cell_seed` is one seed, or the seeds of a seed group: each seed has its own environments and
+    is evaluated on the env seeds and keys it would get alone, all seeds in one lockstep batch."""
+
+    def __init__(self, suite: Suite, task: str, episodes_per_task: int, cell_seed: int | Sequence[int]) -> None:
+        self.suite, self.task = suite, task
+        self.cell_seeds = [cell_seed] if isinstance(cell_seed, int) else list(cell_seed)
         self.eval_tasks = suite.eval_tasks(task)
         self.plan = [(i, t, e) for i, t in enumerate(self.eval_tasks) for e in range(episodes_per_task)]
-        self.envs = [suite.make_env(task) for _ in self.plan]
+        self.envs = {s: [suite.make_env(task) for _ in self.plan] for s in self.cell_seeds}
         self.count = 0
 
     def __call__(self, policy: Policy) -> Evaluation:
-        seeds = [episode_seed(self.cell_seed, i, e, self.count) for i, _, e in self.plan]
-        key = jax.random.PRNGKey(episode_seed(self.cell_seed, 0, 0, self.count))
-        progress, steps = rollout(policy, self.envs, [t for _, t, _ in self.plan], seeds, key)
+        """Evaluate one seed's policy (the evaluator's only seed)."""
+        (result,) = self.evaluate(policy, self.cell_seeds)
+        return result
+
+    def evaluate(self, policy: Policy, seeds: Sequence[int]) -> list[Evaluation]:
+        """Evaluate `seeds` (some of the evaluator's; a group policy's seeds, in its order) at once."""
+        envs = [env for s in seeds for env in self.envs[s]]
+        env_seeds = [episode_seed(s, i, e, self.count) for s in seeds for i, _, e in self.plan]
+        keys = jnp.stack([jax.random.PRNGKey(episode_seed(s, 0, 0, self.count)) for s in seeds])
+        progress, steps = rollout_steps(policy, envs, [t for _, t, _ in self.plan] * len(seeds), env_seeds,
+                                        keys if policy.seeds is not None else keys[0])
         self.count += 1
+        blocks = zip(progress.reshape(len(seeds), -1), steps.reshape(len(seeds), -1))
+        return [self._evaluation(p, int(n.sum())) for p, n in blocks]
+
+    def _evaluation(self, progress: np.ndarray, env_steps: int) -> Evaluation:
         index = np.array([i for i, _, _ in self.plan])
         per_task = {t.name: self.suite.score(progress[index == i]) for i, t in enumerate(self.eval_tasks)}
-        return Evaluation(self.suite.score(progress), per_task, steps)
+        return Evaluation(self.suite.score(progress), per_task, env_steps)

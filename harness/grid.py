@@ -1,9 +1,11 @@
 """The seed x task x algorithm grid, scheduled with Ray (a local Ray by default, a cluster by address).
 
 Each task's dataset and each distinct `prepare` result are made once on the driver and shared with
-every cell through Ray's object store. Cells write their rows into the run directory themselves
-(for a cluster, `--out` must be on a filesystem every node sees). Finished cells are skipped on a
-re-run, interrupted ones resume from their checkpoint.
+every cell through Ray's object store. Seeds of one (task, algorithm, config) run as seed groups of
+up to K cells, one Ray task each (one vmapped program, one lockstep evaluator; see
+`harness.cell.run_group`). Cells write their rows into the run directory themselves (for a
+cluster, `--out` must be on a filesystem every node sees). Finished cells are skipped on a re-run,
+interrupted ones resume from their checkpoints; groups are formed from the unfinished cells only.
 """
 
 from __future__ import annotations
@@ -16,20 +18,22 @@ import platform
 import subprocess
 import sys
 import time
-import traceback
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
-from harness.cell import Budget, budget_for, prepare, resolve_config, run_cell
+from harness.cell import Budget, budget_for, prepare, resolve_config, run_group
 from harness.errors import HarnessError
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore
 
 # Each cell gets `cpus` cores: XLA/BLAS thread pools are sized to match so cells do not oversubscribe.
 THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+# Seeds per program when --seed-group is not given and cells run on the CPU: on this project's 2-core
+# CPU a group trains no faster per seed than one seed alone (reports/benchmarks.md, "Seed groups").
+CPU_SEED_GROUP = 1
 VERSIONED = ("rdhrl-harness", "jax", "jaxlib", "flax", "optax", "numpy", "mujoco", "ogbench", "gymnasium",
              "gymnasium-robotics", "minari", "ray", "scikit-learn", "pandas", "torch")
 
@@ -133,19 +137,36 @@ def _config_key(task: str, algo: str, config: Any) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
-def _cell_task(cell: Cell, out: str, dataset: Any, prepared: Any, budget: Budget) -> dict[str, Any]:
-    """Body of one Ray task: never raises; failures are recorded in the store."""
+def seed_groups(cells: Sequence[Cell], size: int) -> list[list[Cell]]:
+    """Cells that differ only in their seed, in groups of up to `size` in grid order; groups of one
+    for plugins that are not JAX (nothing to vmap)."""
+    same: dict[Cell, list[Cell]] = {}
+    for c in cells:
+        same.setdefault(replace(c, seed=0), []).append(c)
+    groups = []
+    for members in same.values():
+        k = size if get_algorithm(members[0].algo).jax else 1
+        groups.extend(members[i:i + k] for i in range(0, len(members), k))
+    return groups
+
+
+def seed_group_size(requested: int | None, gpus: float, seeds: int) -> tuple[int, str]:
+    """K and why: `--seed-group`, else every seed of a cell on a GPU (cells get one iff `--gpus` > 0:
+    Ray hides GPUs from tasks that ask for none), else the CPU's measured default."""
+    if requested is not None:
+        if requested < 1:
+            raise HarnessError(f"--seed-group must be at least 1, not {requested}")
+        return requested, "--seed-group"
+    if gpus > 0:
+        return seeds, "default on a GPU: every seed of a cell"
+    return CPU_SEED_GROUP, "default on the CPU, measured (reports/benchmarks.md)"
+
+
+def _group_task(cells: list[Cell], out: str, dataset: Any, prepared: Any, budget: Budget) -> list[Cell]:
+    """Body of one Ray task (never raises; failures are recorded in the store): the cells left unfinished."""
     store = ResultsStore(Path(out))
-    try:
-        last = run_cell(cell, store, dataset, prepared, budget)
-        store.mark_done(cell, last)
-        return {"status": "done", **last}
-    except Exception as exc:  # the grid goes on; the reason and traceback are kept
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        with open(store.log_path(cell), "a") as log:
-            log.write(traceback.format_exc())
-        store.mark_failed(cell, reason, {"error_type": type(exc).__name__, "step": getattr(exc, "step", None)})
-        return {"status": "failed", "reason": reason}
+    run_group(cells, store, dataset, prepared, budget)
+    return [c for c in cells if not store.is_done(c)]
 
 
 @dataclass
@@ -159,6 +180,7 @@ class GridOptions:
     eval_every: int | None = None
     eval_episodes: int | None = None
     quiet: bool = False
+    seed_group: int | None = None
 
 
 def _thread_env(cpus: float) -> dict[str, str]:
@@ -181,6 +203,10 @@ def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> i
     check_resumable(store, record)
     store.write_manifest(record)
     todo = [c for c in cells if not store.is_done(c)]
+    size, why = seed_group_size(opts.seed_group, opts.gpus, len({c.seed for c in cells}))
+    groups = seed_groups(todo, size)
+    print(f"grid: {len(cells)} cells, {len(todo)} to run in {len(groups)} Ray tasks; seed groups of up to "
+          f"{size} ({why})", file=sys.stderr, flush=True)
     view = GridProgress(store, cells, quiet=opts.quiet)
     if not todo:
         view.finish()
@@ -195,25 +221,27 @@ def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> i
             key = _config_key(c.task, c.algo, resolve_config(c))
             if key not in prepared:
                 prepared[key] = ray.put(prepare(get_algorithm(c.algo), local[c.task], resolve_config(c)))
-        remote = ray.remote(num_cpus=opts.cpus, num_gpus=opts.gpus, max_retries=0)(_cell_task)
+        remote = ray.remote(num_cpus=opts.cpus, num_gpus=opts.gpus, max_retries=0)(_group_task)
 
-        def submit(c: Cell) -> Any:
+        def submit(group: list[Cell]) -> Any:
+            c = group[0]
             key = _config_key(c.task, c.algo, resolve_config(c))
-            return remote.remote(c, str(opts.out), datasets[c.task], prepared[key], budgets[c.cell_id])
+            return remote.remote(group, str(opts.out), datasets[c.task], prepared[key], budgets[c.cell_id])
 
-        pending = {submit(c): (c, 0) for c in todo}
+        pending = {submit(g): (g, 0) for g in groups}
         while pending:
             ready, _ = ray.wait(list(pending), timeout=1.0)
-            view.refresh(running=[c for c, _ in pending.values()])
+            view.refresh(running=[c for g, _ in pending.values() for c in g])
             for ref in ready:
-                cell, attempt = pending.pop(ref)
+                group, attempt = pending.pop(ref)
                 try:
-                    result = ray.get(ref)
+                    failed = ray.get(ref)
                 except Exception as exc:  # worker crashed (e.g. killed for memory)
-                    result = {"status": "failed", "reason": f"worker died: {type(exc).__name__}"}
-                    store.mark_failed(cell, result["reason"], {"error_type": type(exc).__name__})
-                if result["status"] == "failed" and attempt < opts.retries:
-                    pending[submit(cell)] = (cell, attempt + 1)
+                    failed = [c for c in group if not store.is_done(c)]
+                    for c in failed:
+                        store.mark_failed(c, f"worker died: {type(exc).__name__}", {"error_type": type(exc).__name__})
+                if failed and attempt < opts.retries:
+                    pending[submit(failed)] = (failed, attempt + 1)
         view.finish()
     finally:
         ray.shutdown()

@@ -8,7 +8,7 @@ Plugins only state the math (`sample`, `update`); this module decides how it run
 from __future__ import annotations
 
 import pickle
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,7 +43,8 @@ class Diverged(HarnessError):
 
 @dataclass
 class Trainer:
-    """Runs `algo.update` many times per call. `seeds` > 1 trains that many seeds in one program."""
+    """Runs `algo.update` many times per call. `vmap_seeds` trains a seed group (state, key and
+    metrics with a leading seed axis) in one program."""
 
     algo: Algorithm
     config: Any
@@ -75,52 +76,91 @@ class Trainer:
     def run(self, state: Any, key: jax.Array, step: int, num_steps: int) -> tuple[Any, jax.Array, dict[str, float]]:
         """Advance `num_steps` updates (a multiple of `chunk` for JAX plugins) from global `step`.
 
-        Returns the new state and key and the mean of each metric over the last chunk. Raises
-        `Diverged` naming the first step and metric that became non-finite.
+        Returns the new state and key and the mean of each metric over the last chunk (and over the
+        seeds of a group). Raises `Diverged` naming the first step and metric that became non-finite.
         """
+        state, key, summaries, diverged = self.run_seeds(state, key, step, num_steps)
+        failed = [d for d in diverged if d is not None]
+        if failed:
+            raise min(failed, key=lambda d: d.step)
+        return state, key, {k: float(np.mean([s[k] for s in summaries])) for k in summaries[0]}
+
+    def run_seeds(self, state: Any, key: jax.Array, step: int,
+                  num_steps: int) -> tuple[Any, jax.Array, list[dict[str, float]], list[Diverged | None]]:
+        """`run`, seed by seed: the new state and key, then for each seed (the one seed of an
+        ungrouped trainer) the mean of each metric over the last chunk and its divergence (first
+        non-finite step and metric) or None. A diverged seed trains on beside the others (vmap keeps
+        seeds independent); the call stops early once every seed has diverged."""
         if not self.algo.jax:
             return self._run_host(state, key, step, num_steps)
         if num_steps % self.chunk:
             raise ValueError(f"num_steps {num_steps} is not a multiple of the chunk size {self.chunk}")
-        summary: dict[str, float] = {}
+        seeds = len(key) if self.vmap_seeds else 1
+        diverged: list[Diverged | None] = [None] * seeds
+        per_seed: list[dict[str, np.ndarray]] = []
         for offset in range(0, num_steps, self.chunk):
             state, key, metrics = self._compiled(state, key, self.tables)
             metrics = jax.device_get(metrics)
-            check_finite(metrics, step + offset, axis=1 if self.vmap_seeds else 0)
-            summary = {k: float(np.mean(v)) for k, v in metrics.items()}
-        check_params_finite(state, step + num_steps)
-        return state, key, summary
+            per_seed = [seed_slice(metrics, i) for i in range(seeds)] if self.vmap_seeds else [metrics]
+            diverged = [d or first_divergence(m, step + offset) for d, m in zip(diverged, per_seed)]
+            if all(diverged):
+                break
+        diverged = [d or (None if ok else Diverged(step + num_steps, "parameters", float("nan")))
+                    for d, ok in zip(diverged, params_finite(state, seeds))]
+        return state, key, [chunk_means(m) for m in per_seed], diverged
 
-    def _run_host(self, state: Any, key: jax.Array, step: int, num_steps: int) -> tuple[Any, jax.Array, dict]:
+    def _run_host(self, state: Any, key: jax.Array, step: int,
+                  num_steps: int) -> tuple[Any, jax.Array, list[dict[str, float]], list[Diverged | None]]:
         sample = jax.jit(self.algo.sample, static_argnums=(2,))
         metrics: dict[str, float] = {}
         for i in range(num_steps):
             key, k_batch = jax.random.split(key)
             state, metrics = self.algo.update(state, numpy_batch(sample(k_batch, self.tables, self.config)))
             metrics = {k: float(v) for k, v in metrics.items()}
-            check_finite({k: np.asarray([v]) for k, v in metrics.items()}, step + i, axis=0)
-        return state, key, metrics
+            diverged = first_divergence({k: np.asarray([v]) for k, v in metrics.items()}, step + i)
+            if diverged is not None:
+                return state, key, [metrics], [diverged]
+        return state, key, [metrics], [None]
 
 
-def check_finite(metrics: dict[str, np.ndarray], first_step: int, axis: int) -> None:
-    """Raise Diverged at the earliest update (1-based global step) whose metric is NaN/Inf."""
+def chunk_means(metrics: dict[str, np.ndarray]) -> dict[str, float]:
+    """One seed's metrics over a chunk -> the mean of each."""
+    return {k: float(np.mean(v)) for k, v in metrics.items()}
+
+
+def first_divergence(metrics: dict[str, np.ndarray], first_step: int) -> Diverged | None:
+    """The earliest update (1-based global step) whose metric is NaN/Inf in one seed's metrics
+    (leading axis: the updates after global step `first_step`), or None if all are finite."""
     worst: tuple[int, str, float] | None = None
     for name, values in metrics.items():
         values = np.asarray(values)
-        bad = ~np.isfinite(values)
+        bad = ~np.isfinite(values).reshape(len(values), -1).all(axis=1)
         if bad.any():
-            per_step = bad.any(axis=tuple(i for i in range(values.ndim) if i != axis)) if values.ndim > 1 else bad
-            k = int(np.argmax(per_step))
+            k = int(np.argmax(bad))
             if worst is None or k < worst[0]:
-                worst = (k, name, float(np.take(values, k, axis=axis).ravel()[0]))
-    if worst is not None:
-        raise Diverged(first_step + worst[0] + 1, worst[1], worst[2])
+                worst = (k, name, float(values[k].ravel()[0]))
+    return None if worst is None else Diverged(first_step + worst[0] + 1, worst[1], worst[2])
 
 
-def check_params_finite(state: Any, step: int) -> None:
+def params_finite(state: Any, seeds: int) -> list[bool]:
+    """For each of `seeds` seeds (the leading axis of a group's state; 1: an ungrouped state), are
+    all its parameters finite?"""
     leaves = jax.tree.leaves(getattr(state, "params", {}))
-    if leaves and not all(bool(jnp.isfinite(x).all()) for x in leaves):
-        raise Diverged(step, "parameters", float("nan"))
+    if not leaves:
+        return [True] * seeds
+    ok = jnp.stack([jnp.isfinite(x).reshape(seeds, -1).all(axis=1) for x in leaves]).all(axis=0)
+    return [bool(v) for v in np.asarray(ok)]
+
+
+def seed_slice(tree: Any, index: int | Sequence[int]) -> Any:
+    """Seed `index` (or the seeds listed, in that order) of a group's stacked pytree."""
+    index = index if isinstance(index, int) else np.asarray(index)
+    return jax.tree.map(lambda x: x[index], tree)
+
+
+def stack_seeds(trees: list[Any]) -> Any:
+    """Single-seed pytrees -> one group pytree with a leading seed axis."""
+    return jax.tree.map(lambda *xs: np.stack([np.asarray(x) for x in xs]), *trees)
 
 
 def init_state(algo: Algorithm, spec: Spec, config: Any, seed: int | list[int]) -> tuple[Any, jax.Array]:
@@ -147,16 +187,19 @@ def load_checkpoint(path: Path) -> tuple[Any, jax.Array, int] | None:
     return payload["state"], jnp.asarray(payload["key"]), int(payload["step"])
 
 
-_JITTED_ACT: dict[str, tuple[Callable[..., Any], Callable[..., Any]]] = {}
+_JITTED_ACT: dict[tuple[str, bool], tuple[Callable[..., Any], Callable[..., Any]]] = {}
 
 
 class Policy:
     """A batched policy at evaluation temperature 0 for one episode per row: `reset(obs, goals)` at
     the start of the episodes, then `policy(obs, goals, key) -> actions` every step. `targets` holds
-    the last step's intermediate targets (the plugin's `act_step` hook; empty without it)."""
+    the last step's intermediate targets (the plugin's `act_step` hook; empty without it).
 
-    def __init__(self, algo: Algorithm, state: Any) -> None:
-        self.algo, self.state = algo, state
+    A seed group's policy (`seeds` = K, the state stacked over K seeds) acts for K equal blocks of
+    rows, block i with seed i's parameters and with `key[i]` (`key` holds one key per seed)."""
+
+    def __init__(self, algo: Algorithm, state: Any, seeds: int | None = None) -> None:
+        self.algo, self.state, self.seeds = algo, state, seeds
         self.memory: Any = None
         self.targets: dict[str, np.ndarray] = {}
         if algo.act_step is None:
@@ -166,20 +209,31 @@ class Policy:
             step = lambda s, m, o, g, k: algo.act_step(s, m, o, g, k, 0.0)  # noqa: E731
             init = algo.act_init
         if algo.jax:
-            if algo.name not in _JITTED_ACT:
-                _JITTED_ACT[algo.name] = (jax.jit(init), jax.jit(step))
-            init, step = _JITTED_ACT[algo.name]
+            cache = (algo.name, seeds is not None)
+            if cache not in _JITTED_ACT:
+                grouped = (jax.vmap(init), jax.vmap(step)) if seeds is not None else (init, step)
+                _JITTED_ACT[cache] = (jax.jit(grouped[0]), jax.jit(grouped[1]))
+            init, step = _JITTED_ACT[cache]
         self._init, self._step = init, step
 
+    def _blocks(self, rows: np.ndarray) -> np.ndarray:
+        return rows if self.seeds is None else rows.reshape(self.seeds, -1, *rows.shape[1:])
+
+    def _rows(self, blocks: Any) -> np.ndarray:
+        blocks = np.asarray(blocks)
+        return blocks if self.seeds is None else blocks.reshape(-1, *blocks.shape[2:])
+
     def reset(self, obs: np.ndarray, goals: np.ndarray) -> None:
-        self.memory = self._init(self.state, obs, goals)
+        self.memory = self._init(self.state, self._blocks(obs), self._blocks(goals))
 
     def __call__(self, obs: np.ndarray, goals: np.ndarray, key: jax.Array) -> np.ndarray:
-        actions, self.memory, targets = self._step(self.state, self.memory, obs, goals, key)
-        self.targets = {k: np.asarray(v) for k, v in targets.items()}
-        return np.asarray(actions)
+        actions, self.memory, targets = self._step(self.state, self.memory, self._blocks(obs), self._blocks(goals),
+                                                   key)
+        self.targets = {k: self._rows(v) for k, v in targets.items()}
+        return self._rows(actions)
 
 
-def make_policy(algo: Algorithm, state: Any) -> Policy:
-    """The evaluation policy of a trained state (compiled once per algorithm)."""
-    return Policy(algo, state)
+def make_policy(algo: Algorithm, state: Any, seeds: int | None = None) -> Policy:
+    """The evaluation policy of a trained state, or of a seed group's stacked state of `seeds` seeds
+    (compiled once per algorithm)."""
+    return Policy(algo, state, seeds)

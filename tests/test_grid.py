@@ -98,7 +98,8 @@ def test_nan_cell_fails_with_reason_and_others_finish(tmp_path: Path, session_ho
     assert list(failures["algo"]) == ["nan-at"]
     assert "actor_loss = nan at step 150" in failures["reason"].iloc[0]
     assert failures["step"].iloc[0] == 150
-    assert (out / "logs" / f"{failures['cell_id'].iloc[0]}.log").read_text().count("Traceback") >= 1
+    log = (out / "logs" / f"{failures['cell_id'].iloc[0]}.log").read_text()
+    assert "Diverged: training diverged: actor_loss = nan at step 150" in log
     rows = load_results([out])
     assert set(rows["algo"]) == {"gcbc", "nan-at"} and rows[rows.algo == "gcbc"]["final"].any()
     assert not rows[rows.algo == "nan-at"]["final"].any()  # the step-100 row stays, no final row
