@@ -52,6 +52,18 @@ def cmd_fetch(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_expert(args: argparse.Namespace) -> int:
+    """Retrain a suite's data-collection controller (e.g. the ant that walks generated antmaze data)."""
+    from harness.registry import suites
+
+    owners = [s for s in suites().values() if args.name in getattr(s, "experts", ())]
+    if not owners:
+        known = sorted(n for s in suites().values() for n in getattr(s, "experts", ()))
+        raise HarnessError(f"no suite trains an expert called {args.name!r}; known: {', '.join(known) or 'none'}")
+    print(owners[0].train_expert(args.name, Path(args.out) if args.out else None, args.seed, args.steps))
+    return 0
+
+
 def cmd_data(args: argparse.Namespace) -> int:
     from harness.data import views
 
@@ -111,6 +123,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise HarnessError("no seeds to run: --seeds must be at least 1 (or give --seed-list)")
     algos = _csv(args.algos)
     tasks = validate(args.suite, _csv(args.tasks) if args.tasks else None, algos, args.profile)
+    if not args.tasks:
+        from harness.registry import get_suite
+        from harness.suite import default_tasks
+
+        note = default_tasks(get_suite(args.suite))[1]
+        if note:
+            print(note, flush=True)
     cells = expand_cells(args.suite, tasks, algos, seeds, args.profile, args.set or [])
     out = Path(args.out or f"runs/{args.suite}-{time.strftime('%Y%m%d-%H%M%S')}")
     opts = GridOptions(out=out, address=args.address, cpus=args.cpus, gpus=args.gpus, retries=args.retries,
@@ -158,6 +177,12 @@ def build_parser() -> argparse.ArgumentParser:
             d.add_argument("--n-clusters", help="shorthand for --set n_clusters=N ('auto': Appendix C WCSS rule)")
             d.add_argument("--min-future-clusters", type=int, help="shorthand for --set min_future_clusters=K")
         d.set_defaults(func=cmd_data)
+    expert = dsub.add_parser("expert", help="retrain a suite's data-collection expert (e.g. `ant`), gate it, ship it")
+    expert.add_argument("name")
+    expert.add_argument("--seed", type=int, default=0)
+    expert.add_argument("--steps", type=int, default=None, help="environment steps (default: the published 400k)")
+    expert.add_argument("--out", default=None, help="where to write it (default: into the installed package)")
+    expert.set_defaults(func=cmd_expert)
     fetch = dsub.add_parser("fetch", help="download a task's dataset where there is network")
     fetch.add_argument("task")
     fetch.set_defaults(func=cmd_fetch)

@@ -28,6 +28,7 @@ from harness.cell import Budget, budget_for, prepare, resolve_config, run_group
 from harness.errors import HarnessError
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore
+from harness.suite import default_tasks
 
 # Each cell gets `cpus` cores: XLA/BLAS thread pools are sized to match so cells do not oversubscribe.
 THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS")
@@ -76,7 +77,7 @@ def validate(suite_name: str, tasks: Sequence[str] | None, algos: Sequence[str],
         get_algorithm(algo)
     if profile not in suite.profiles:
         raise HarnessError(f"unknown profile {profile!r} for suite {suite_name}; valid: {', '.join(suite.profiles)}")
-    chosen = list(tasks) if tasks else list(suite.tasks)
+    chosen = list(tasks) if tasks else list(default_tasks(suite)[0])
     for task in chosen:
         if task not in suite.tasks:
             raise HarnessError(f"unknown task {task!r} in suite {suite_name}; valid choices: {', '.join(suite.tasks)}")
