@@ -159,8 +159,8 @@ def seed_group_size(requested: int | None, gpus: float, seeds: int) -> tuple[int
             raise HarnessError(f"--seed-group must be at least 1, not {requested}")
         return requested, "--seed-group"
     if gpus > 0:
-        return seeds, "default on a GPU: every seed of a cell"
-    return CPU_SEED_GROUP, "default on the CPU, measured (reports/benchmarks.md)"
+        return seeds, "GPU default: every seed of a cell"
+    return CPU_SEED_GROUP, "CPU default, measured: reports/benchmarks.md"
 
 
 def _group_task(cells: list[Cell], out: str, dataset: Any, prepared: Any, budget: Budget) -> list[Cell]:

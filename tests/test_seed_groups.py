@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import subprocess
 from pathlib import Path
 
 import jax
@@ -27,7 +28,7 @@ BUDGET = Budget(train_steps=200, eval_every=100, eval_episodes=1, chunk=100)
 # vmap batches each matmul over the seeds, and XLA's CPU kernels for a batched and a plain matmul
 # round differently; Adam then moves near-zero-gradient weights by up to ~lr on such rounding. So a
 # seed in a group matches the seed alone to float tolerance, not bit for bit: after 200 smoke
-# updates the row's metrics agree to ~1e-6 relative, single weights to ~1e-4 absolute.
+# updates the row's floats agree within 1e-4 relative, single weights within ~1e-4 absolute.
 RTOL, PARAMS_ATOL = 1e-4, 3e-4
 
 
@@ -125,7 +126,7 @@ def test_group_policy_acts_as_each_seed_alone(medium_navigate) -> None:  # noqa:
 
 
 def test_seed_group_size_per_device() -> None:
-    assert seed_group_size(None, gpus=1.0, seeds=50) == (50, "default on a GPU: every seed of a cell")
+    assert seed_group_size(None, gpus=1.0, seeds=50) == (50, "GPU default: every seed of a cell")
     assert seed_group_size(None, gpus=0.0, seeds=50)[0] == CPU_SEED_GROUP
     assert seed_group_size(4, gpus=0.0, seeds=50) == (4, "--seed-group")
     with pytest.raises(HarnessError, match="at least 1"):
@@ -157,3 +158,16 @@ def test_grid_diverged_seed_fails_alone(tmp_path: Path, session_home: Path) -> N
     results = load_results([out])
     finals = results[results["final"]]
     assert sorted(finals["seed"]) == [0, 2] and set(results[results.seed == 1]["step"]) == {100}
+
+
+def test_gpu_check_prints_one_table_beside_table_9() -> None:
+    from benchmarks.gpu_check import GPU, table
+
+    rates = {"hiql": {1: 300.0, 10: 200.0, 50: 100.0}, "rdhrl": {1: 90.0, 10: 60.0, 50: 30.0}}
+    lines = table(rates, GPU.groups).splitlines()
+    assert lines[0] == ("| algorithm | Table 9 (A40, 1 seed) | 1 seed | K=10 per seed | K=10 all seeds | K=50 per seed "
+                        "| K=50 all seeds |")
+    assert lines[2:] == ["| HIQL | 257 | 300.0 | 200.0 | 2000 | 100.0 | 5000 |",
+                         "| RD-HRL | 82 | 90.0 | 60.0 | 600 | 30.0 | 1500 |"]
+    script = Path(__file__).resolve().parent.parent / "benchmarks" / "gpu_check.sh"
+    assert subprocess.run(["bash", "-n", str(script)]).returncode == 0  # the CPU path is run by hand (reports/)
