@@ -198,13 +198,13 @@ def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> i
 
     from harness.progress import GridProgress
 
+    size, why = seed_group_size(opts.seed_group, opts.gpus, len({c.seed for c in cells}))
     store = ResultsStore(opts.out)
     budgets = {c.cell_id: budget_for(c, opts.train_steps, opts.eval_every, opts.eval_episodes) for c in cells}
-    record = manifest(cells, budgets, argv)
+    record = {**manifest(cells, budgets, argv), "seed_group": size}  # K: numbers match across K to rounding
     check_resumable(store, record)
     store.write_manifest(record)
     todo = [c for c in cells if not store.is_done(c)]
-    size, why = seed_group_size(opts.seed_group, opts.gpus, len({c.seed for c in cells}))
     groups = seed_groups(todo, size)
     print(f"grid: {len(cells)} cells, {len(todo)} to run in {len(groups)} Ray tasks; seed groups of up to "
           f"{size} ({why})", file=sys.stderr, flush=True)

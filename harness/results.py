@@ -8,10 +8,11 @@ Layout of a run directory `DIR`:
     DIR/failed/<cell_id>.json            the cell failed: reason, step, attempt (traceback in logs/)
     DIR/logs/<cell_id>.log               the cell's log and tracebacks
     DIR/checkpoints/<cell_id>.pkl        the cell's latest training checkpoint (for resume)
-    DIR/checkpoints/<cell_id>/step-S.pkl the checkpoint at each evaluation step S (for rollouts)
+    DIR/checkpoints/<cell_id>/step-S.pkl the checkpoint at each evaluation step S (rollouts; resume)
 
 Rows are never rewritten: a resumed cell only adds rows for steps it has not written yet. Readers
-(`load_results`) see one row per (cell, evaluation step).
+(`load_results`) see one row per (cell, evaluation step). A seed group (`harness.cell.run_group`)
+writes each of its cells' files exactly as that cell alone would.
 """
 
 from __future__ import annotations
