@@ -20,8 +20,6 @@ from collections.abc import Mapping, Sequence
 from fnmatch import fnmatch
 from typing import Any
 
-from algorithms.hiql import HierarchicalConfig
-from algorithms.rdhrl import RDHRLConfig
 from harness.registry import get_algorithm
 
 SettingsTable = Sequence[tuple[str, str, Mapping[str, Any]]]
@@ -29,6 +27,9 @@ SettingsTable = Sequence[tuple[str, str, Mapping[str, Any]]]
 
 def in_family(algo: str, family: str) -> bool:
     """Whether algorithm `algo` belongs to `family` (see the module docstring)."""
+    from algorithms.hiql import HierarchicalConfig  # here, so importing a suite does not import JAX
+    from algorithms.rdhrl import RDHRLConfig
+
     config = next(iter(get_algorithm(algo).configs.values()))
     if family == "hierarchical":
         return isinstance(config, HierarchicalConfig)
