@@ -622,10 +622,15 @@ def act(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
 # ---------------------------------------------------------------- plugins
 
 
+# The config fields `prepare` (TRE) reads: cells that agree on them share one K-Means / TRE result.
+PREPARE_READS = ("cluster_features", "n_clusters", "n_clusters_candidates", "tre_seed", "min_future_clusters",
+                 "waysteps")
+
+
 def _algorithm(name: str, display_name: str, description: str, paper: RDHRLConfig) -> Algorithm:
     return Algorithm(name=name, display_name=display_name, description=description, configs=profiles(paper),
                      init=init, update=update, act=act, sample=sample, prepare=prepare, act_init=act_init,
-                     act_step=act_step, report_prepared=report_prepared)
+                     act_step=act_step, report_prepared=report_prepared, prepare_reads=PREPARE_READS)
 
 
 RDHRL = _algorithm("rdhrl", "RD-HRL",

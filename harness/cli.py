@@ -7,8 +7,12 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from harness.errors import HarnessError
+
+if TYPE_CHECKING:
+    from harness.results import Cell
 
 
 def _csv(text: str) -> list[str]:
@@ -112,6 +116,21 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
     return 0
 
 
+def dry_run_lines(cells: Sequence[Cell], steps: int | None, eval_every: int | None, episodes: int | None) -> str:
+    """One line per cell: its id, budget and every field of its resolved config (what would run)."""
+    import dataclasses
+    import json
+
+    from harness.cell import budget_for, resolve_config
+
+    lines = []
+    for cell in cells:
+        budget = dataclasses.asdict(budget_for(cell, steps, eval_every, episodes))
+        config = dataclasses.asdict(resolve_config(cell))
+        lines.append(f"{cell.cell_id}  budget {json.dumps(budget)}  config {json.dumps(config, default=str)}")
+    return "\n".join(lines)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from harness.grid import GridOptions, expand_cells, run_grid, validate
 
@@ -131,6 +150,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         if note:
             print(note, flush=True)
     cells = expand_cells(args.suite, tasks, algos, seeds, args.profile, args.set or [])
+    if args.dry_run:
+        print(dry_run_lines(cells, args.steps, args.eval_every, args.eval_episodes))
+        return 0
     out = Path(args.out or f"runs/{args.suite}-{time.strftime('%Y%m%d-%H%M%S')}")
     opts = GridOptions(out=out, address=args.address, cpus=args.cpus, gpus=args.gpus, retries=args.retries,
                        train_steps=args.steps, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
@@ -207,6 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--eval-every", type=int, help="override the profile's evaluation interval")
     run.add_argument("--eval-episodes", type=int, help="override the profile's episodes per evaluation task")
     run.add_argument("--quiet", action="store_true")
+    run.add_argument("--dry-run", action="store_true", help="print each cell's resolved budget and config; run nothing")
     run.set_defaults(func=cmd_run)
 
     ro = sub.add_parser("rollouts", help="replay a checkpoint's evaluation episodes and draw its targets")

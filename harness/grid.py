@@ -26,6 +26,7 @@ from typing import Any
 
 from harness.cell import Budget, budget_for, prepare, resolve_config, run_group
 from harness.errors import HarnessError
+from harness.plugin import Algorithm
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore
 from harness.suite import default_tasks
@@ -133,8 +134,13 @@ def check_resumable(store: ResultsStore, record: dict[str, Any]) -> None:
                                f"(see its manifest.json); use a new --out to run the changed config")
 
 
-def _config_key(task: str, algo: str, config: Any) -> str:
-    text = json.dumps({"task": task, "algo": algo, "config": asdict(config)}, sort_keys=True, default=str)
+def prepare_key(task: str, algo: Algorithm, config: Any) -> str:
+    """Identifies a `prepare` result: the task, the prepare function and the config fields it reads
+    (`Algorithm.prepare_reads`; all fields when None), so algorithms sharing a prepare share results."""
+    reads = algo.prepare_reads
+    fields = asdict(config) if reads is None else {name: getattr(config, name) for name in reads}
+    owner = algo.name if reads is None or algo.prepare is None else f"{algo.prepare.__module__}.{algo.prepare.__name__}"
+    text = json.dumps({"task": task, "prepare": owner, "fields": fields}, sort_keys=True, default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
@@ -217,17 +223,17 @@ def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> i
     try:
         local = {c.task: get_suite(c.suite).dataset(c.task, c.profile) for c in todo}  # once per task
         datasets = {task: ray.put(data) for task, data in local.items()}
+        configs = {c.cell_id: resolve_config(c) for c in todo}  # each cell resolved once here
+        keys = {c.cell_id: prepare_key(c.task, get_algorithm(c.algo), configs[c.cell_id]) for c in todo}
         prepared: dict[str, Any] = {}
-        for c in todo:  # once per distinct (task, algorithm, config)
-            key = _config_key(c.task, c.algo, resolve_config(c))
-            if key not in prepared:
-                prepared[key] = ray.put(prepare(get_algorithm(c.algo), local[c.task], resolve_config(c)))
+        for c in todo:  # once per distinct (task, prepare, fields it reads)
+            if keys[c.cell_id] not in prepared:
+                prepared[keys[c.cell_id]] = ray.put(prepare(get_algorithm(c.algo), local[c.task], configs[c.cell_id]))
         remote = ray.remote(num_cpus=opts.cpus, num_gpus=opts.gpus, max_retries=0)(_group_task)
 
         def submit(group: list[Cell]) -> Any:
             c = group[0]
-            key = _config_key(c.task, c.algo, resolve_config(c))
-            return remote.remote(group, str(opts.out), datasets[c.task], prepared[key], budgets[c.cell_id])
+            return remote.remote(group, str(opts.out), datasets[c.task], prepared[keys[c.cell_id]], budgets[c.cell_id])
 
         pending = {submit(g): (g, 0) for g in groups}
         while pending:

@@ -133,6 +133,9 @@ class Algorithm:
     report_prepared: ReportPrepared | None = None
     jax: bool = True
     display_name: str = ""  # the name tables and figures show (e.g. the paper's); default: `name`
+    # The config fields `prepare` reads: cells whose configs agree on them share one `prepare` result
+    # (a sweep over a learning rate does not redo RD-HRL's K-Means). None: every field.
+    prepare_reads: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if not self.display_name:

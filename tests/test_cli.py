@@ -114,3 +114,15 @@ def test_truncated_hdf5_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     proc = harness("data", "info", "antmaze-ultra-diverse")
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert proc.returncode != 0 and len(lines) == 1 and str(path) in lines[0], proc.stderr
+
+
+def test_dry_run_prints_each_cells_resolved_config_and_runs_nothing(tmp_path: Path) -> None:
+    proc = harness("run", "--suite", "pointmaze", "--tasks", "pointmaze-giant-stitch", "--algos", "hiql,rdhrl",
+                   "--seeds", "2", "--set", "rdhrl.lr=1e-4", "--profile", "cpu", "--out", str(tmp_path / "run"),
+                   "--dry-run")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 4 and not (tmp_path / "run").exists()
+    rdhrl = next(line for line in lines if line.startswith("pointmaze-giant-stitch__rdhrl__lr-1e-4__seed1"))
+    for field in ('"lr": 0.0001', '"discount": 0.995', '"n_clusters": 66', '"high_p_randomgoal": 0.5'):
+        assert field in rdhrl, field
