@@ -62,8 +62,11 @@ def act(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array, temp
 def sample(key: jax.Array, tables: Tables, config: GCBCConfig) -> dict:
     k_idx, k_goal = jax.random.split(key)
     idx = sample_indices(k_idx, tables, config.batch_size)
-    return {"observations": tables["observations"][idx], "actions": tables["actions"][idx],
-            "actor_goals": actor_goals(k_goal, idx, tables, config.sampling())}
+    return {
+        "observations": tables["observations"][idx],
+        "actions": tables["actions"][idx],
+        "actor_goals": actor_goals(k_goal, idx, tables, config.sampling()),
+    }
 
 
 def profiles(paper: GCBCConfig) -> dict[str, GCBCConfig]:
@@ -79,5 +82,8 @@ GCBC = Algorithm(
     display_name="GCBC",
     description="GCBC: goal-conditioned behaviour cloning with future-state relabelling",
     configs=profiles(GCBCConfig()),
-    init=init, update=update, act=act, sample=sample,
+    init=init,
+    update=update,
+    act=act,
+    sample=sample,
 )

@@ -49,17 +49,22 @@ class Nets:
 
 @cache
 def networks(cfg: GCIQLConfig, action_dim: int) -> Nets:
-    return Nets(GoalValue(cfg.value_hidden_dims, ensemble=1, layer_norm=cfg.layer_norm),
-                GoalValue(cfg.value_hidden_dims, ensemble=2, layer_norm=cfg.layer_norm),
-                GaussianHead(cfg.actor_hidden_dims, action_dim))
+    return Nets(
+        GoalValue(cfg.value_hidden_dims, ensemble=1, layer_norm=cfg.layer_norm),
+        GoalValue(cfg.value_hidden_dims, ensemble=2, layer_norm=cfg.layer_norm),
+        GaussianHead(cfg.actor_hidden_dims, action_dim),
+    )
 
 
 def init(key: jax.Array, spec: Spec, config: GCIQLConfig) -> AgentState:
     nets = networks(config, spec.action_dim)
     k_v, k_q, k_a = jax.random.split(key, 3)
     obs, act0 = jnp.zeros((1, spec.obs_dim)), jnp.zeros((1, spec.action_dim))
-    params = {"value": nets.value.init(k_v, obs, obs), "critic": nets.critic.init(k_q, obs, obs, act0),
-              "actor": nets.actor.init(k_a, obs, obs)}
+    params = {
+        "value": nets.value.init(k_v, obs, obs),
+        "critic": nets.critic.init(k_q, obs, obs, act0),
+        "actor": nets.actor.init(k_a, obs, obs),
+    }
     return new_state(params, ["critic"], config.lr, config, spec.obs_dim, spec.action_dim)
 
 
@@ -78,13 +83,21 @@ def loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, dict]
     # Actor: AWR with A = Q(s, a, g) - V(s, g) on the actor's goals.
     sg = jax.lax.stop_gradient
     g_actor = batch["actor_goals"]
-    adv = sg(nets.critic.apply(params["critic"], obs, g_actor, actions).min(0)
-             - nets.value.apply(params["value"], obs, g_actor)[0])
+    adv = sg(
+        nets.critic.apply(params["critic"], obs, g_actor, actions).min(0)
+        - nets.value.apply(params["value"], obs, g_actor)[0]
+    )
     mean = nets.actor.apply(params["actor"], obs, g_actor)
     actor_loss = -(awr_weights(adv, cfg.alpha) * gaussian_log_prob(mean, actions)).mean()
     total = value_loss + critic_loss + actor_loss
-    return total, {"value_loss": value_loss, "critic_loss": critic_loss, "actor_loss": actor_loss,
-                   "v_mean": v.mean(), "adv_mean": adv.mean(), "bc_mse": jnp.square(mean - actions).mean()}
+    return total, {
+        "value_loss": value_loss,
+        "critic_loss": critic_loss,
+        "actor_loss": actor_loss,
+        "v_mean": v.mean(),
+        "adv_mean": adv.mean(),
+        "bc_mse": jnp.square(mean - actions).mean(),
+    }
 
 
 def update(state: AgentState, batch: dict) -> tuple[AgentState, dict]:
@@ -117,5 +130,8 @@ GCIQL = Algorithm(
     display_name="GC-IQL",
     description="GC-IQL: goal-conditioned IQL with expectile V, twin Q and an AWR actor",
     configs=profiles(GCIQLConfig()),
-    init=init, update=update, act=act, sample=sample,
+    init=init,
+    update=update,
+    act=act,
+    sample=sample,
 )

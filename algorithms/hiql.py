@@ -56,9 +56,12 @@ class HierarchicalConfig:
 
     def sampling(self) -> GoalSampling:
         return GoalSampling(
-            value_p_curgoal=self.value_p_curgoal, value_p_trajgoal=self.value_p_trajgoal,
-            value_p_randomgoal=self.value_p_randomgoal, high_p_randomgoal=self.high_p_randomgoal,
-            discount=self.discount, waysteps=self.waysteps,
+            value_p_curgoal=self.value_p_curgoal,
+            value_p_trajgoal=self.value_p_trajgoal,
+            value_p_randomgoal=self.value_p_randomgoal,
+            high_p_randomgoal=self.high_p_randomgoal,
+            discount=self.discount,
+            waysteps=self.waysteps,
         )
 
 
@@ -114,8 +117,9 @@ def pairs(*xs: tuple[jax.Array, jax.Array]) -> tuple[jax.Array, jax.Array]:
     return jnp.concatenate([o for o, _ in xs]), jnp.concatenate([g for _, g in xs])
 
 
-def value_loss(value_params: dict, target_params: dict, nets: HierarchicalNets, batch: dict,
-               cfg: HierarchicalConfig) -> tuple[jax.Array, dict]:
+def value_loss(
+    value_params: dict, target_params: dict, nets: HierarchicalNets, batch: dict, cfg: HierarchicalConfig
+) -> tuple[jax.Array, dict]:
     """Eq. (11) with IQL's expectile loss and the min/mean of the twin target (HIQL)."""
     b = batch["observations"].shape[0]
     goals = batch["value_goals"]
@@ -139,9 +143,15 @@ def representation(nets: HierarchicalNets, value_params: dict, obs: jax.Array, g
     return nets.value.apply(value_params, obs, goals, method=GoalValue.representation)
 
 
-def actor_losses(params: dict, nets: HierarchicalNets, batch: dict, cfg: HierarchicalConfig,
-                 high_goals: jax.Array, high_targets: jax.Array,
-                 high_adv: jax.Array | None = None) -> tuple[jax.Array, dict]:
+def actor_losses(
+    params: dict,
+    nets: HierarchicalNets,
+    batch: dict,
+    cfg: HierarchicalConfig,
+    high_goals: jax.Array,
+    high_targets: jax.Array,
+    high_adv: jax.Array | None = None,
+) -> tuple[jax.Array, dict]:
     """AWR for pi^l (Eq. 4) and pi^h (Eq. 3, conditioned on `high_goals`); the value is frozen here.
     `high_adv`, if given, replaces A^h = V(s_{t+H}, g) - V(s_t, g) (RD-HRL-TI uses a TE advantage)."""
     obs = batch["observations"]
@@ -149,9 +159,14 @@ def actor_losses(params: dict, nets: HierarchicalNets, batch: dict, cfg: Hierarc
     vp = jax.lax.stop_gradient(params["value"])
     b = obs.shape[0]
     if cfg.train_value:
-        v = goal_values(nets, vp, *pairs((obs, low_goals), (batch["next_observations"], low_goals),
-                                         (obs, high_goals), (high_targets, high_goals)))
-        low_adv, value_high_adv = v[b:2 * b] - v[:b], v[3 * b:] - v[2 * b:3 * b]
+        v = goal_values(
+            nets,
+            vp,
+            *pairs(
+                (obs, low_goals), (batch["next_observations"], low_goals), (obs, high_goals), (high_targets, high_goals)
+            ),
+        )
+        low_adv, value_high_adv = v[b : 2 * b] - v[:b], v[3 * b :] - v[2 * b : 3 * b]
     else:
         low_adv = value_high_adv = jnp.zeros(b)
     high_adv = value_high_adv if high_adv is None else high_adv
@@ -162,8 +177,13 @@ def actor_losses(params: dict, nets: HierarchicalNets, batch: dict, cfg: Hierarc
     low_loss = -(low_w * gaussian_log_prob(low_mean, batch["actions"])).mean()
     high_mean = nets.high_actor.apply(params["high_actor"], obs, high_goals)
     high_loss = -(high_w * gaussian_log_prob(high_mean, target_rep)).mean()
-    metrics = {"low_actor_loss": low_loss, "high_actor_loss": high_loss, "low_adv": low_adv.mean(),
-               "high_adv": high_adv.mean(), "low_bc_mse": jnp.square(low_mean - batch["actions"]).mean()}
+    metrics = {
+        "low_actor_loss": low_loss,
+        "high_actor_loss": high_loss,
+        "low_adv": low_adv.mean(),
+        "high_adv": high_adv.mean(),
+        "low_bc_mse": jnp.square(low_mean - batch["actions"]).mean(),
+    }
     return low_loss + high_loss, metrics
 
 
@@ -181,8 +201,9 @@ def update(state: AgentState, batch: dict) -> tuple[AgentState, dict]:
     return apply_gradients(state, grads, state.config.lr, ["value"], state.config.tau), metrics
 
 
-def act_towards(state: AgentState, obs: jax.Array, high_goal: jax.Array, key: jax.Array,
-                temperature: jax.Array | float) -> jax.Array:
+def act_towards(
+    state: AgentState, obs: jax.Array, high_goal: jax.Array, key: jax.Array, temperature: jax.Array | float
+) -> jax.Array:
     """pi^h proposes the subgoal (its representation) for `high_goal`; pi^l acts towards it."""
     nets = state_networks(state)
     k_high, k_low = jax.random.split(key)
@@ -192,14 +213,16 @@ def act_towards(state: AgentState, obs: jax.Array, high_goal: jax.Array, key: ja
     return act_low(state, obs, sub, k_low, temperature)
 
 
-def act_low(state: AgentState, obs: jax.Array, low_goal_rep: jax.Array, key: jax.Array,
-            temperature: jax.Array | float) -> jax.Array:
+def act_low(
+    state: AgentState, obs: jax.Array, low_goal_rep: jax.Array, key: jax.Array, temperature: jax.Array | float
+) -> jax.Array:
     mean = state_networks(state).low_actor.apply(state.params["low_actor"], obs, low_goal_rep)
     return jnp.clip(gaussian_sample(key, mean, temperature), -1.0, 1.0)
 
 
-def act(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
-        temperature: jax.Array | float) -> jax.Array:
+def act(
+    state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array, temperature: jax.Array | float
+) -> jax.Array:
     return act_towards(state, obs, goal, key, temperature)
 
 
@@ -212,14 +235,21 @@ HIQL = Algorithm(
     display_name="HIQL",
     description="HIQL: IQL value + high-level policy over phi(s_{t+H}) + low-level policy (Park et al., 2023)",
     configs=profiles(HierarchicalConfig()),
-    init=init, update=update, act=act, sample=sample,
+    init=init,
+    update=update,
+    act=act,
+    sample=sample,
 )
 
 HGCBC = Algorithm(
     name="hgcbc",
     display_name="HGCBC",
     description="Hierarchical GCBC: pi^h imitates s_{t+H}, pi^l imitates actions (AWR temperatures 0, no value)",
-    configs=profiles(HierarchicalConfig(low_alpha=0.0, high_alpha=0.0, rep_dim=None, train_value=False,
-                                        high_p_randomgoal=0.0)),
-    init=init, update=update, act=act, sample=sample,
+    configs=profiles(
+        HierarchicalConfig(low_alpha=0.0, high_alpha=0.0, rep_dim=None, train_value=False, high_p_randomgoal=0.0)
+    ),
+    init=init,
+    update=update,
+    act=act,
+    sample=sample,
 )

@@ -17,8 +17,9 @@ PAPER = Paper(
     title="RD-HRL paper",
     presets={
         "main": Preset(("gcbc", "gciql", "hgcbc", "hiql", "rdhrl"), ("table1", "table6", "table10"), RDHRL_VS_HIQL),
-        "ablation": Preset(("hiql", "rdhrl-tre", "rdhrl-hp", "rdhrl-te", "rdhrl-cu", "rdhrl"), ("table2", "table1"),
-                           RDHRL_VS_HIQL),
+        "ablation": Preset(
+            ("hiql", "rdhrl-tre", "rdhrl-hp", "rdhrl-te", "rdhrl-cu", "rdhrl"), ("table2", "table1"), RDHRL_VS_HIQL
+        ),
         "hgcbc": Preset(("hgcbc", "rdhgcbc"), ("table10",), ("rdhgcbc", "hgcbc")),
         # RD-HRL's decision-level target choices; not a table of the paper
         "diagnosis": Preset(("hiql", "rdhrl-paper", "rdhrl"), (), RDHRL_VS_HIQL),

@@ -143,8 +143,11 @@ class RDHRLConfig(hiql.HierarchicalConfig):
 def validate(cfg: RDHRLConfig) -> None:
     if cfg.cluster_features not in ("goal", "full"):
         raise HarnessError(f"cluster_features must be 'goal' or 'full', got {cfg.cluster_features!r}")
-    for name, value, valid in (("ti_target", cfg.ti_target, TI_TARGETS), ("ti_head", cfg.ti_head, TI_HEADS),
-                               ("ti_weighting", cfg.ti_weighting, TI_WEIGHTINGS)):
+    for name, value, valid in (
+        ("ti_target", cfg.ti_target, TI_TARGETS),
+        ("ti_head", cfg.ti_head, TI_HEADS),
+        ("ti_weighting", cfg.ti_weighting, TI_WEIGHTINGS),
+    ):
         if value not in valid:
             raise HarnessError(f"{name} must be one of {', '.join(valid)}; got {value!r}")
     if cfg.ti_head == "categorical" and cfg.ti_target == "2H":
@@ -170,19 +173,24 @@ def profiles(paper: RDHRLConfig) -> dict[str, RDHRLConfig]:
 # ---------------------------------------------------------------- TRE (offline, Eq. 5-6)
 
 
-def tre_tables(labels: np.ndarray, episode_ends: np.ndarray, n_clusters: int, min_future_clusters: int,
-               waysteps: int) -> tuple[dict[str, np.ndarray], dict, Skeleton]:
+def tre_tables(
+    labels: np.ndarray, episode_ends: np.ndarray, n_clusters: int, min_future_clusters: int, waysteps: int
+) -> tuple[dict[str, np.ndarray], dict, Skeleton]:
     """From cluster ids c_{s_t}: FDI (Eq. 6), Z, skeletons, the region index and the TI targets."""
     fdi = future_diversity_index(labels, episode_ends, n_clusters)
     mask = transition_region_mask(fdi, n_clusters, min_future_clusters)
     if not mask.any():
-        raise HarnessError(f"TRE found no transition region (N={n_clusters}, min_future_clusters="
-                           f"{min_future_clusters}); lower min_future_clusters or change n_clusters")
+        raise HarnessError(
+            f"TRE found no transition region (N={n_clusters}, min_future_clusters="
+            f"{min_future_clusters}); lower min_future_clusters or change n_clusters"
+        )
     skeleton = extract_skeletons(labels, mask, episode_ends)
     te_start = skeleton.entry_index[skeleton.has_next_entry[skeleton.entry_index]]
     if len(te_start) == 0:
-        raise HarnessError(f"no trajectory enters two transition regions (N={n_clusters}, min_future_clusters="
-                           f"{min_future_clusters}); change n_clusters or lower min_future_clusters")
+        raise HarnessError(
+            f"no trajectory enters two transition regions (N={n_clusters}, min_future_clusters="
+            f"{min_future_clusters}); change n_clusters or lower min_future_clusters"
+        )
     index = build_region_index(labels, skeleton, n_clusters)
     far_index, far_valid = far_region_entries(skeleton, episode_ends, waysteps)
     regions = np.flatnonzero(mask)
@@ -199,8 +207,14 @@ def tre_tables(labels: np.ndarray, episode_ends: np.ndarray, n_clusters: int, mi
         "region_entry_ptr": index.region_entry_ptr,
         "region_entry_idx": index.region_entry_idx,
     }
-    info = {"n_clusters": int(n_clusters), "n_regions": int(mask.sum()), "n_entries": len(skeleton.entry_index),
-            "n_te_starts": len(te_start), "regions": regions.tolist(), "fdi": fdi.tolist()}
+    info = {
+        "n_clusters": int(n_clusters),
+        "n_regions": int(mask.sum()),
+        "n_entries": len(skeleton.entry_index),
+        "n_te_starts": len(te_start),
+        "regions": regions.tolist(),
+        "fdi": fdi.tolist(),
+    }
     return tables, info, skeleton
 
 
@@ -215,12 +229,19 @@ def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
         n, wcss = choose_n_clusters(features, config.n_clusters_candidates, config.tre_seed)
         auto = {"n_clusters_candidates": list(config.n_clusters_candidates), "wcss": wcss.tolist()}
     clustering = cluster_states(features, n, config.tre_seed)
-    tables, info, skeleton = tre_tables(clustering.labels, dataset.episode_ends, n, config.min_future_clusters,
-                                        config.waysteps)
+    tables, info, skeleton = tre_tables(
+        clustering.labels, dataset.episode_ends, n, config.min_future_clusters, config.waysteps
+    )
     medoids = region_medoids(features, skeleton, np.asarray(info["regions"]))
     goal_dims = list(dataset.goal_dims) if dataset.goal_dims is not None else list(range(dataset.obs_dim))
-    info = {**info, **auto, "region_states": obs[medoids].astype(np.float32), "goal_dims": goal_dims,
-            "cluster_centers": clustering.centers.astype(np.float32), "region_class": tables["region_class"]}
+    info = {
+        **info,
+        **auto,
+        "region_states": obs[medoids].astype(np.float32),
+        "goal_dims": goal_dims,
+        "cluster_centers": clustering.centers.astype(np.float32),
+        "region_class": tables["region_class"],
+    }
     return Prepared(tables=tables, info=info)
 
 
@@ -232,9 +253,16 @@ def report_prepared(dataset: GoalDataset, prepared: Prepared, config: RDHRLConfi
     mask[info["regions"]] = True
     features = dataset.goals(dataset.observations)
     meta = dataset.meta
-    written = plot_regions(features[:, :2], np.asarray(prepared.tables["labels"]), mask, meta.get("maze_map"), out,
-                           meta.get("maze_unit", 4.0), meta.get("maze_offset", 4.0),
-                           representatives=np.asarray(info["region_states"])[:, info["goal_dims"][:2]])
+    written = plot_regions(
+        features[:, :2],
+        np.asarray(prepared.tables["labels"]),
+        mask,
+        meta.get("maze_map"),
+        out,
+        meta.get("maze_unit", 4.0),
+        meta.get("maze_offset", 4.0),
+        representatives=np.asarray(info["region_states"])[:, info["goal_dims"][:2]],
+    )
     return describe_prepared(prepared, config) + "\n" + "\n".join(f"wrote {p}" for p in written)
 
 
@@ -244,15 +272,18 @@ def describe_prepared(prepared: Prepared, config: RDHRLConfig) -> str:
     n = info["n_clusters"]
     counts = np.rint(np.asarray(info["fdi"]) * n + 2).astype(int)
     hist = ", ".join(f"{k}: {v}" for k, v in zip(*np.unique(counts, return_counts=True)))
-    lines = [f"N = {n} clusters, |Z| = {info['n_regions']} transition regions "
-             f"(FDI*N+2 >= {config.min_future_clusters})",
-             f"future clusters per cluster (FDI*N+2): {hist}",
-             f"{info['n_entries']} region entries, {info['n_te_starts']} TE start states",
-             f"steps with a next entry: {np.mean(tables['has_next_entry']):.1%}; with an entry of another region "
-             f">= H={config.waysteps} steps ahead: {np.mean(tables['far_entry_valid']):.1%}"]
+    lines = [
+        f"N = {n} clusters, |Z| = {info['n_regions']} transition regions (FDI*N+2 >= {config.min_future_clusters})",
+        f"future clusters per cluster (FDI*N+2): {hist}",
+        f"{info['n_entries']} region entries, {info['n_te_starts']} TE start states",
+        f"steps with a next entry: {np.mean(tables['has_next_entry']):.1%}; with an entry of another region "
+        f">= H={config.waysteps} steps ahead: {np.mean(tables['far_entry_valid']):.1%}",
+    ]
     if "wcss" in info:
-        lines.insert(0, "WCSS curve: " + ", ".join(f"N={c}: {w:.4g}" for c, w in
-                                                   zip(info["n_clusters_candidates"], info["wcss"])))
+        lines.insert(
+            0,
+            "WCSS curve: " + ", ".join(f"N={c}: {w:.4g}" for c, w in zip(info["n_clusters_candidates"], info["wcss"])),
+        )
     return "\n".join(lines)
 
 
@@ -290,10 +321,14 @@ def init(key: jax.Array, spec: Spec, config: RDHRLConfig) -> AgentState:
     params["te"] = nets.te.init(k_te, obs, obs)
     if nets.ti is not None:
         params["ti"] = nets.ti.init(k_ti, obs, obs)
-    constants = {"region_states": region_states, "goal_dims": goal_dims,
-                 "cluster_centers": jnp.asarray(spec.prepared.get("cluster_centers", np.zeros((0, len(goal_dims)))),
-                                                jnp.float32),
-                 "region_class": jnp.asarray(spec.prepared.get("region_class", np.zeros(0)), jnp.int32)}
+    constants = {
+        "region_states": region_states,
+        "goal_dims": goal_dims,
+        "cluster_centers": jnp.asarray(
+            spec.prepared.get("cluster_centers", np.zeros((0, len(goal_dims)))), jnp.float32
+        ),
+        "region_class": jnp.asarray(spec.prepared.get("region_class", np.zeros(0)), jnp.int32),
+    }
     return new_state(params, ["value", "te"], config.lr, config, spec.obs_dim, spec.action_dim, constants=constants)
 
 
@@ -324,8 +359,9 @@ def te_batch(key: jax.Array, tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.
     else:
         t2 = t2_own
     s = cfg.sampling()
-    goal = mixed_goals(k_goal, t1, tables, s.value_p_curgoal, s.value_p_trajgoal, s.value_p_randomgoal,
-                       s.value_geom_sample, s.discount)
+    goal = mixed_goals(
+        k_goal, t1, tables, s.value_p_curgoal, s.value_p_trajgoal, s.value_p_randomgoal, s.value_geom_sample, s.discount
+    )
     d = t2_own - t1
     reached = ((goal >= t1) & (goal <= t2_own)).astype(jnp.float32)
     obs = tables["observations"]
@@ -339,7 +375,10 @@ def te_batch(key: jax.Array, tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.
         "te_masks": jnp.power(cfg.discount, (d - 1).astype(jnp.float32)) * (1.0 - reached),
         "te_distance": d,
         "te_cross": (end[t2] != end[t1]).astype(jnp.float32),  # s_{t2} on another trajectory than t1
-        "te_indices": t1, "te_next_entry": t2_own, "te_target_index": t2, "te_goal_index": goal,
+        "te_indices": t1,
+        "te_next_entry": t2_own,
+        "te_target_index": t2,
+        "te_goal_index": goal,
     }
 
 
@@ -422,12 +461,27 @@ def te_values(nets: RDNets, te_params: dict, obs: jax.Array, goals: jax.Array) -
 
 def te_loss(params: dict, target_params: dict, nets: RDNets, batch: dict, cfg: RDHRLConfig) -> tuple[jax.Array, dict]:
     """Eq. 8 through HIQL's own value_loss: expectile loss on the twin TE, min/mean of the target TE."""
-    te_view = {"observations": batch["te_observations"], "next_observations": batch["te_next_observations"],
-               "value_goals": batch["te_goals"], "rewards": batch["te_rewards"], "masks": batch["te_masks"]}
-    loss, m = hiql.value_loss(params, target_params, dataclasses.replace(nets.hier, value=nets.te), te_view,
-                              dataclasses.replace(cfg, expectile=cfg.te_expectile))
-    return loss, {"te_loss": loss, "te_mean": m["v_mean"], "te_adv_mean": m["adv_mean"],
-                  "te_cross_frac": batch["te_cross"].mean(), "te_distance": batch["te_distance"].mean()}
+    te_view = {
+        "observations": batch["te_observations"],
+        "next_observations": batch["te_next_observations"],
+        "value_goals": batch["te_goals"],
+        "rewards": batch["te_rewards"],
+        "masks": batch["te_masks"],
+    }
+    loss, m = hiql.value_loss(
+        params,
+        target_params,
+        dataclasses.replace(nets.hier, value=nets.te),
+        te_view,
+        dataclasses.replace(cfg, expectile=cfg.te_expectile),
+    )
+    return loss, {
+        "te_loss": loss,
+        "te_mean": m["v_mean"],
+        "te_adv_mean": m["adv_mean"],
+        "te_cross_frac": batch["te_cross"].mean(),
+        "te_distance": batch["te_distance"].mean(),
+    }
 
 
 def ti_head_output(state: AgentState, params: dict, obs: jax.Array, goals: jax.Array) -> jax.Array:
@@ -485,27 +539,35 @@ def ti_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, di
     dims = state.constants["goal_dims"]
     error = jnp.linalg.norm((ti_prediction(state, out, goals) - s_z)[:, dims], axis=-1)
     stay = jnp.linalg.norm((obs - s_z)[:, dims], axis=-1)
-    return loss, {"ti_loss": loss, "ti_adv": masked_mean(adv, mask), "ti_weight": masked_mean(weights, mask),
-                  "ti_clip_frac": masked_mean((weights >= AWR_WEIGHT_CLIP).astype(jnp.float32), mask),
-                  "ti_distance": masked_mean(batch["ti_distance"].astype(jnp.float32), mask),
-                  "ti_error": masked_mean(error, mask), "ti_stay_error": masked_mean(stay, mask),
-                  "ti_beats_stay": masked_mean((error < stay).astype(jnp.float32), mask),
-                  "ti_fallback_frac": batch["ti_fallback"].mean(), "ti_valid_frac": mask.mean(),
-                  "ti_goal_frac": batch["ti_to_goal"].mean()}
+    return loss, {
+        "ti_loss": loss,
+        "ti_adv": masked_mean(adv, mask),
+        "ti_weight": masked_mean(weights, mask),
+        "ti_clip_frac": masked_mean((weights >= AWR_WEIGHT_CLIP).astype(jnp.float32), mask),
+        "ti_distance": masked_mean(batch["ti_distance"].astype(jnp.float32), mask),
+        "ti_error": masked_mean(error, mask),
+        "ti_stay_error": masked_mean(stay, mask),
+        "ti_beats_stay": masked_mean((error < stay).astype(jnp.float32), mask),
+        "ti_fallback_frac": batch["ti_fallback"].mean(),
+        "ti_valid_frac": mask.mean(),
+        "ti_goal_frac": batch["ti_to_goal"].mean(),
+    }
 
 
 def rdhrl_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, dict]:
     cfg, nets = state.config, state_networks(state)
     if cfg.use_ti:  # Eq. 3 with g := s_z: target s_{min(t+H, z)}, A^h = V(s_{t+H}, s_z) - V(s_t, s_z)
-        loss, metrics = hiql.actor_losses(params, nets.hier, batch, cfg, batch["ti_high_goals"],
-                                          batch["subgoal_targets"])
+        loss, metrics = hiql.actor_losses(
+            params, nets.hier, batch, cfg, batch["ti_high_goals"], batch["subgoal_targets"]
+        )
         ti, ti_metrics = ti_loss(params, state, batch)
         loss, metrics = loss + ti, {**metrics, **ti_metrics}
     else:  # RD-HRL-TI (App. G.3): HIQL's goals, A^h = TE(s_{t+H}, g) - TE(s_t, g)
         goals, targets = batch["high_actor_goals"], batch["high_actor_targets"]
         b = goals.shape[0]
-        v = te_values(nets, jax.lax.stop_gradient(params["te"]),
-                      *hiql.pairs((targets, goals), (batch["observations"], goals)))
+        v = te_values(
+            nets, jax.lax.stop_gradient(params["te"]), *hiql.pairs((targets, goals), (batch["observations"], goals))
+        )
         loss, metrics = hiql.actor_losses(params, nets.hier, batch, cfg, goals, targets, high_adv=v[:b] - v[b:])
     if cfg.train_value:  # Eq. 11
         v_loss, v_metrics = hiql.value_loss(params["value"], state.target_params["value"], nets.hier, batch, cfg)
@@ -541,8 +603,14 @@ def steps_to_goal(state: AgentState, obs: jax.Array, goal: jax.Array) -> jax.Arr
     return steps_from_te(te, cfg.discount) if cfg.te_reward == "paper" else steps_from_value(te, cfg.discount)
 
 
-def decision_target(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
-                    temperature: jax.Array | float, exclude: jax.Array | None = None) -> jax.Array:
+def decision_target(
+    state: AgentState,
+    obs: jax.Array,
+    goal: jax.Array,
+    key: jax.Array,
+    temperature: jax.Array | float,
+    exclude: jax.Array | None = None,
+) -> jax.Array:
     """g^TI ~ TI(. | s, g) (Eq. 7; the mean or arg-max class at temperature 0), or g itself where
     V says g is within direct_goal_steps. `exclude` (categorical): a region class per row that
     may not be chosen (-1: none), the region last entered, as in training's "region-h" targets."""
@@ -565,9 +633,11 @@ def decision_target(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax
 def act_init(state: AgentState, obs: jax.Array, goal: jax.Array) -> dict[str, jax.Array]:
     """Per-episode memory: the held g^TI, how many steps it has been held (full: plan at once) and
     the region class last entered (-1: none yet)."""
-    return {"target": jnp.asarray(goal, jnp.float32),
-            "age": jnp.full(obs.shape[:1], max(hold_steps(state.config), 1), jnp.int32),
-            "last_region": jnp.full(obs.shape[:1], -1, jnp.int32)}
+    return {
+        "target": jnp.asarray(goal, jnp.float32),
+        "age": jnp.full(obs.shape[:1], max(hold_steps(state.config), 1), jnp.int32),
+        "last_region": jnp.full(obs.shape[:1], -1, jnp.int32),
+    }
 
 
 def region_of(state: AgentState, obs: jax.Array) -> jax.Array:
@@ -582,8 +652,9 @@ def hold_steps(cfg: RDHRLConfig) -> int:
     return cfg.waysteps if cfg.ti_hold_steps is None else cfg.ti_hold_steps
 
 
-def act_step(state: AgentState, memory: dict, obs: jax.Array, goal: jax.Array, key: jax.Array,
-             temperature: jax.Array | float) -> tuple[jax.Array, dict, dict[str, jax.Array]]:
+def act_step(
+    state: AgentState, memory: dict, obs: jax.Array, goal: jax.Array, key: jax.Array, temperature: jax.Array | float
+) -> tuple[jax.Array, dict, dict[str, jax.Array]]:
     """Eq. 7 / Algorithm 2 with a held decision-level target (App. E, Fig. 5: a new g^TI once the
     old one is reached): re-plan g^TI when ti_hold_steps have passed (which also ends a stall) or,
     with holding, when V says the held g^TI is within ti_reached_steps; then g^h = pi^h(s, g^TI),
@@ -611,8 +682,9 @@ def act_step(state: AgentState, memory: dict, obs: jax.Array, goal: jax.Array, k
     return actions, memory, {"g^TI": target}
 
 
-def act(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
-        temperature: jax.Array | float) -> jax.Array:
+def act(
+    state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array, temperature: jax.Array | float
+) -> jax.Array:
     """One step of act_step from a fresh memory (g^TI planned now); a single observation works too."""
     if obs.ndim == 1:
         return act(state, obs[None], goal[None], key, temperature)[0]
@@ -623,33 +695,79 @@ def act(state: AgentState, obs: jax.Array, goal: jax.Array, key: jax.Array,
 
 
 # The config fields `prepare` (TRE) reads: cells that agree on them share one K-Means / TRE result.
-PREPARE_READS = ("cluster_features", "n_clusters", "n_clusters_candidates", "tre_seed", "min_future_clusters",
-                 "waysteps")
+PREPARE_READS = (
+    "cluster_features",
+    "n_clusters",
+    "n_clusters_candidates",
+    "tre_seed",
+    "min_future_clusters",
+    "waysteps",
+)
 
 
 def _algorithm(name: str, display_name: str, description: str, paper: RDHRLConfig) -> Algorithm:
-    return Algorithm(name=name, display_name=display_name, description=description, configs=profiles(paper),
-                     init=init, update=update, act=act, sample=sample, prepare=prepare, act_init=act_init,
-                     act_step=act_step, report_prepared=report_prepared, prepare_reads=PREPARE_READS)
+    return Algorithm(
+        name=name,
+        display_name=display_name,
+        description=description,
+        configs=profiles(paper),
+        init=init,
+        update=update,
+        act=act,
+        sample=sample,
+        prepare=prepare,
+        act_init=act_init,
+        act_step=act_step,
+        report_prepared=report_prepared,
+        prepare_reads=PREPARE_READS,
+    )
 
 
-RDHRL = _algorithm("rdhrl", "RD-HRL",
-                   "RD-HRL: HIQL + TRE transition regions, TE region value, TI decision-level targets", RDHRLConfig())
-RDHRL_PAPER = _algorithm("rdhrl-paper", "RD-HRL (literal)",
-                         "RD-HRL read literally: TI = Gaussian over the next region entry (episode end if none), "
-                         "weight exp(beta^d A), Eq. 9's {0,1} TE reward, re-planned every step",
-                         RDHRLConfig(ti_target="next-entry", ti_goal_clip=False, ti_head="absolute",
-                                     ti_weighting="beta-d", ti_alpha=1.0, te_reward="paper", ti_hold_steps=0))
-RDHRL_TRE = _algorithm("rdhrl-tre", "RD-HRL-TRE", "RD-HRL-TRE: TI learns s_{t+2H} instead of transition regions",
-                       RDHRLConfig(ti_target="2H", ti_head="residual"))  # s_{t+2H} is no region: a state head
-RDHRL_HP = _algorithm("rdhrl-hp", "RD-HRL-HP", "RD-HRL-HP: no high-level policy; pi^l receives phi(s, g^TI)",
-                      RDHRLConfig(use_high_policy=False))
-RDHRL_TE = _algorithm("rdhrl-te", "RD-HRL-TE", "RD-HRL-TE: TI advantage from V instead of TE",
-                      RDHRLConfig(ti_advantage="value"))
-RDHRL_CU = _algorithm("rdhrl-cu", "RD-HRL-CU", "RD-HRL-CU: TE without cross-trajectory updates",
-                      RDHRLConfig(cross_trajectory=False))
-RDHRL_TI = _algorithm("rdhrl-ti", "RD-HRL-TI", "RD-HRL-TI: no TI; HIQL's pi^h trained with the TE advantage",
-                      RDHRLConfig(use_ti=False))
-RDHGCBC = _algorithm("rdhgcbc", "RD-HGCBC", "RD-HGCBC: HGCBC + the reliability-driven decision mechanism (TI/TE)",
-                     RDHRLConfig(low_alpha=0.0, high_alpha=0.0, rep_dim=None, train_value=False,
-                                 high_p_randomgoal=0.0))
+RDHRL = _algorithm(
+    "rdhrl",
+    "RD-HRL",
+    "RD-HRL: HIQL + TRE transition regions, TE region value, TI decision-level targets",
+    RDHRLConfig(),
+)
+RDHRL_PAPER = _algorithm(
+    "rdhrl-paper",
+    "RD-HRL (literal)",
+    "RD-HRL read literally: TI = Gaussian over the next region entry (episode end if none), "
+    "weight exp(beta^d A), Eq. 9's {0,1} TE reward, re-planned every step",
+    RDHRLConfig(
+        ti_target="next-entry",
+        ti_goal_clip=False,
+        ti_head="absolute",
+        ti_weighting="beta-d",
+        ti_alpha=1.0,
+        te_reward="paper",
+        ti_hold_steps=0,
+    ),
+)
+RDHRL_TRE = _algorithm(
+    "rdhrl-tre",
+    "RD-HRL-TRE",
+    "RD-HRL-TRE: TI learns s_{t+2H} instead of transition regions",
+    RDHRLConfig(ti_target="2H", ti_head="residual"),
+)  # s_{t+2H} is no region: a state head
+RDHRL_HP = _algorithm(
+    "rdhrl-hp",
+    "RD-HRL-HP",
+    "RD-HRL-HP: no high-level policy; pi^l receives phi(s, g^TI)",
+    RDHRLConfig(use_high_policy=False),
+)
+RDHRL_TE = _algorithm(
+    "rdhrl-te", "RD-HRL-TE", "RD-HRL-TE: TI advantage from V instead of TE", RDHRLConfig(ti_advantage="value")
+)
+RDHRL_CU = _algorithm(
+    "rdhrl-cu", "RD-HRL-CU", "RD-HRL-CU: TE without cross-trajectory updates", RDHRLConfig(cross_trajectory=False)
+)
+RDHRL_TI = _algorithm(
+    "rdhrl-ti", "RD-HRL-TI", "RD-HRL-TI: no TI; HIQL's pi^h trained with the TE advantage", RDHRLConfig(use_ti=False)
+)
+RDHGCBC = _algorithm(
+    "rdhgcbc",
+    "RD-HGCBC",
+    "RD-HGCBC: HGCBC + the reliability-driven decision mechanism (TI/TE)",
+    RDHRLConfig(low_alpha=0.0, high_alpha=0.0, rep_dim=None, train_value=False, high_p_randomgoal=0.0),
+)

@@ -46,10 +46,35 @@ def grid_overhead(cells: int) -> float:
     """Seconds per cell spent outside training and evaluation (Ray start, data sharing, bookkeeping)."""
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "harness.cli", "run", "--suite", "pointmaze", "--tasks", TASK,
-                        "--algos", "gcbc", "--seeds", str(cells), "--profile", "smoke", "--steps", "10",
-                        "--eval-every", "10", "--eval-episodes", "1", "--out", f"{out}/run", "--quiet"],
-                       check=True, capture_output=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "harness.cli",
+                "run",
+                "--suite",
+                "pointmaze",
+                "--tasks",
+                TASK,
+                "--algos",
+                "gcbc",
+                "--seeds",
+                str(cells),
+                "--profile",
+                "smoke",
+                "--steps",
+                "10",
+                "--eval-every",
+                "10",
+                "--eval-episodes",
+                "1",
+                "--out",
+                f"{out}/run",
+                "--quiet",
+            ],
+            check=True,
+            capture_output=True,
+        )
         return (time.perf_counter() - start) / cells
 
 
@@ -65,8 +90,10 @@ def main() -> None:
     policy = make_policy(algo, state)
     b = batched(policy, args.episodes)
     s = one_at_a_time(policy, args.episodes)
-    print(f"{args.algo}: batched {b:.0f} env steps/s ({5 * args.episodes} envs in lockstep), "
-          f"one episode at a time {s:.0f} env steps/s: {b / s:.1f}x")
+    print(
+        f"{args.algo}: batched {b:.0f} env steps/s ({5 * args.episodes} envs in lockstep), "
+        f"one episode at a time {s:.0f} env steps/s: {b / s:.1f}x"
+    )
     if args.grid:
         print(f"grid overhead: {grid_overhead(4):.1f} s per cell (4 smoke cells of 10 updates, local Ray)")
 

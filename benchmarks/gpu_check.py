@@ -41,9 +41,21 @@ CPU = Sizes("smoke", (), (1, 2), 50, 2, 0.0)
 
 def throughput(sizes: Sizes, out: Path) -> dict[str, dict[int, float]]:
     """Updates/s per seed, algorithm -> K -> rate (one process: benchmarks/train_throughput.py)."""
-    cmd = [sys.executable, str(ROOT / "benchmarks" / "train_throughput.py"), "--algos", ",".join(PAPER_TABLE_9),
-           "--profiles", sizes.profile, "--steps", str(sizes.steps), "--seed-groups", ",".join(map(str, sizes.groups)),
-           "--json", str(out), *[a for o in sizes.overrides for a in ("--set", o)]]
+    cmd = [
+        sys.executable,
+        str(ROOT / "benchmarks" / "train_throughput.py"),
+        "--algos",
+        ",".join(PAPER_TABLE_9),
+        "--profiles",
+        sizes.profile,
+        "--steps",
+        str(sizes.steps),
+        "--seed-groups",
+        ",".join(map(str, sizes.groups)),
+        "--json",
+        str(out),
+        *[a for o in sizes.overrides for a in ("--set", o)],
+    ]
     subprocess.run(cmd, check=True, cwd=ROOT)
     results = json.loads(out.read_text())["results"]
     return {name: {int(k): v for k, v in by_profile[sizes.profile].items()} for name, by_profile in results.items()}
@@ -51,9 +63,27 @@ def throughput(sizes: Sizes, out: Path) -> dict[str, dict[int, float]]:
 
 def grid_wall_time(sizes: Sizes, out: Path) -> tuple[float, str]:
     """Seconds of `harness run` over a smoke-budget grid of `grid_seeds` seeds, and its first line."""
-    cmd = [sys.executable, "-m", "harness.cli", "run", "--suite", "pointmaze", "--tasks", TASK, "--algos",
-           ",".join(PAPER_TABLE_9), "--seeds", str(sizes.grid_seeds), "--profile", "smoke", "--gpus", str(sizes.gpus),
-           "--out", str(out), "--quiet"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "harness.cli",
+        "run",
+        "--suite",
+        "pointmaze",
+        "--tasks",
+        TASK,
+        "--algos",
+        ",".join(PAPER_TABLE_9),
+        "--seeds",
+        str(sizes.grid_seeds),
+        "--profile",
+        "smoke",
+        "--gpus",
+        str(sizes.gpus),
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     start = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     elapsed = time.perf_counter() - start
@@ -89,8 +119,10 @@ def main() -> None:
     config = f"profile {sizes.profile}" + (f" + {', '.join(sizes.overrides)}" if sizes.overrides else "")
     print(f"\nupdates/s ({config}; {sizes.steps} updates per measurement, after a warm-up of as many):")
     print(table(rates, sizes.groups))
-    print(f"\n{sizes.grid_seeds}-seed smoke-budget grid ({TASK}; {', '.join(NAMES.values())}; "
-          f"{2 * sizes.grid_seeds} cells): {grid_s:.0f} s wall")
+    print(
+        f"\n{sizes.grid_seeds}-seed smoke-budget grid ({TASK}; {', '.join(NAMES.values())}; "
+        f"{2 * sizes.grid_seeds} cells): {grid_s:.0f} s wall"
+    )
     print(f"  its first line: {grid_line}")
     print(f"throughput part {measured:.0f} s, whole check {time.perf_counter() - started:.0f} s")
 

@@ -54,8 +54,12 @@ def setup(name: str, profile: str, dataset, overrides: dict[str, str]) -> tuple[
     algo = get_algorithm(name)
     config = algo.config(profile, overrides)
     prepared = prepare(algo, dataset, config)
-    return algo, config, device_tables(dataset, dict(prepared.tables)), Spec(dataset.obs_dim, dataset.action_dim,
-                                                                             prepared.info)
+    return (
+        algo,
+        config,
+        device_tables(dataset, dict(prepared.tables)),
+        Spec(dataset.obs_dim, dataset.action_dim, prepared.info),
+    )
 
 
 def trainer_rate(algo, config, tables: dict, spec: Spec, steps: int, chunk: int, seeds: int) -> float:  # noqa: ANN001
@@ -92,8 +96,14 @@ def bench(name: str, profile: str, dataset, steps: int, overrides: dict[str, str
     return out
 
 
-def seed_group_rates(name: str, profile: str, dataset, steps: int, groups: list[int],  # noqa: ANN001
-                     overrides: dict[str, str]) -> dict[int, float]:
+def seed_group_rates(
+    name: str,
+    profile: str,
+    dataset,
+    steps: int,
+    groups: list[int],  # noqa: ANN001
+    overrides: dict[str, str],
+) -> dict[int, float]:
     """Updates/s per seed of one fused program training K seeds, for each K in `groups`."""
     algo, config, tables, spec = setup(name, profile, dataset, overrides)
     return {k: trainer_rate(algo, config, tables, spec, steps, steps, k) / k for k in groups}
@@ -111,15 +121,19 @@ def main() -> None:
     args = p.parse_args()
     overrides = dict(item.split("=", 1) for item in args.set)
     dataset = SUITE.dataset("pointmaze-medium-navigate", args.data_profile)
-    print(f"devices: {jax.devices()}; dataset {dataset.size} transitions; {args.steps} updates per measurement"
-          f"{'; overrides ' + str(overrides) if overrides else ''}")
+    print(
+        f"devices: {jax.devices()}; dataset {dataset.size} transitions; {args.steps} updates per measurement"
+        f"{'; overrides ' + str(overrides) if overrides else ''}"
+    )
     results: dict[str, dict[str, Any]] = {}
     if args.seed_groups:
         groups = [int(k) for k in args.seed_groups.split(",")]
         print(f"{'algo':12s} {'profile':8s} " + " ".join(f"{f'K={k}':>9s}" for k in groups) + "  (updates/s per seed)")
     else:
-        print(f"{'algo':12s} {'profile':8s} {'reference':>10s} {'single':>10s} {'fused':>10s} {'vmap4':>10s}"
-              f" {'fused/ref':>10s}")
+        print(
+            f"{'algo':12s} {'profile':8s} {'reference':>10s} {'single':>10s} {'fused':>10s} {'vmap4':>10s}"
+            f" {'fused/ref':>10s}"
+        )
     for profile in args.profiles.split(","):
         for name in args.algos.split(","):
             if args.seed_groups:
@@ -128,8 +142,11 @@ def main() -> None:
                 results.setdefault(name, {})[profile] = g
             else:
                 r = bench(name, profile, dataset, args.steps, overrides)
-                print(f"{name:12s} {profile:8s} {r['reference']:10.1f} {r['single']:10.1f} {r['fused']:10.1f} "
-                      f"{r['vmap4']:10.1f} {r['fused'] / r['reference']:9.2f}x", flush=True)
+                print(
+                    f"{name:12s} {profile:8s} {r['reference']:10.1f} {r['single']:10.1f} {r['fused']:10.1f} "
+                    f"{r['vmap4']:10.1f} {r['fused'] / r['reference']:9.2f}x",
+                    flush=True,
+                )
                 results.setdefault(name, {})[profile] = r
     if args.json:
         with open(args.json, "w") as f:

@@ -52,9 +52,7 @@ def main() -> None:
     )
 
     xy, ends = random_walks(N_STATES, EPISODE_LENGTH, seed=0)
-    clustering = timed(
-        "cluster_states random walks 1M, N=60 (minibatch)", lambda: cluster_states(xy, 60, seed=0)
-    )
+    clustering = timed("cluster_states random walks 1M, N=60 (minibatch)", lambda: cluster_states(xy, 60, seed=0))
     fdi = timed("future_diversity_index", lambda: future_diversity_index(clustering.labels, ends, 60))
     mask = transition_region_mask(fdi, 60)
     skeleton = timed("extract_skeletons", lambda: extract_skeletons(clustering.labels, mask, ends))

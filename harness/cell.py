@@ -49,8 +49,9 @@ class Budget:
         return math.gcd(self.chunk, *self.eval_steps())
 
 
-def budget_for(cell: Cell, train_steps: int | None = None, eval_every: int | None = None,
-               eval_episodes: int | None = None) -> Budget:
+def budget_for(
+    cell: Cell, train_steps: int | None = None, eval_every: int | None = None, eval_episodes: int | None = None
+) -> Budget:
     profile = get_suite(cell.suite).profiles[cell.profile]
     return Budget(
         train_steps=train_steps or profile.train_steps,
@@ -84,8 +85,9 @@ def common_step(checkpointed: Sequence[set[int]]) -> int:
     return max(set.intersection(*map(set, checkpointed)) | {0})
 
 
-def start_state(store: ResultsStore, cells: Sequence[Cell], algo: Algorithm, spec: Spec, config: Any,
-                grouped: bool) -> tuple[Any, jax.Array, int]:
+def start_state(
+    store: ResultsStore, cells: Sequence[Cell], algo: Algorithm, spec: Spec, config: Any, grouped: bool
+) -> tuple[Any, jax.Array, int]:
     """The group's state, key and step to resume from: every seed's checkpoint at the latest step all
     have one (a seed that got further restarts from its own checkpoint at that step), else a fresh
     start; stacked over the seeds for a group, one seed's otherwise."""
@@ -98,8 +100,14 @@ def start_state(store: ResultsStore, cells: Sequence[Cell], algo: Algorithm, spe
     return stack_seeds([s for s, _, _ in saved]), jnp.asarray(stack_seeds([k for _, k, _ in saved])), step
 
 
-def drop_diverged(store: ResultsStore, live: list[Cell], diverged: Sequence[Exception | None], state: Any,
-                  key: jax.Array, grouped: bool) -> tuple[list[Cell], Any, jax.Array, list[int]]:
+def drop_diverged(
+    store: ResultsStore,
+    live: list[Cell],
+    diverged: Sequence[Exception | None],
+    state: Any,
+    key: jax.Array,
+    grouped: bool,
+) -> tuple[list[Cell], Any, jax.Array, list[int]]:
     """Mark each diverged seed failed; the seeds left, the group's state and key without the others
     and the indices kept."""
     for cell, exc in zip(live, diverged):
@@ -127,8 +135,9 @@ def save_evaluation(store: ResultsStore, row: Row, state: Any, key: jax.Array) -
     save_checkpoint(store.checkpoint_path(row.cell), state, key, row.step)
 
 
-def run_group(cells: Sequence[Cell], store: ResultsStore, dataset: GoalDataset, prepared: Prepared,
-              budget: Budget) -> None:
+def run_group(
+    cells: Sequence[Cell], store: ResultsStore, dataset: GoalDataset, prepared: Prepared, budget: Budget
+) -> None:
     """Train and evaluate seeds of one (task, algorithm, config): a seed group of K > 1 in one vmapped
     program and one lockstep evaluator, a single seed with the plain ones. Each seed gets exactly the
     rows, checkpoints and done/failed markers of a cell run alone; a seed that diverges is marked
@@ -138,8 +147,9 @@ def run_group(cells: Sequence[Cell], store: ResultsStore, dataset: GoalDataset, 
         started = time.time()
         enable_compilation_cache()
         algo, config, grouped = get_algorithm(cells[0].algo), resolve_config(cells[0]), len(cells) > 1
-        trainer = Trainer(algo, config, device_tables(dataset, dict(prepared.tables)), chunk=budget.chunk_for(),
-                          vmap_seeds=grouped)
+        trainer = Trainer(
+            algo, config, device_tables(dataset, dict(prepared.tables)), chunk=budget.chunk_for(), vmap_seeds=grouped
+        )
         evaluator = Evaluator(get_suite(cells[0].suite), cells[0].task, budget.eval_episodes, [c.seed for c in cells])
         spec = Spec(dataset.obs_dim, dataset.action_dim, prepared.info)
         state, key, step = start_state(store, cells, algo, spec, config, grouped)
@@ -150,12 +160,23 @@ def run_group(cells: Sequence[Cell], store: ResultsStore, dataset: GoalDataset, 
             if not live:
                 return
             step, evaluator.count = eval_step, budget.eval_steps().index(eval_step)  # same env seeds when resumed
-            results = evaluator.evaluate(make_policy(algo, state, len(live) if grouped else None),
-                                         [c.seed for c in live])
+            results = evaluator.evaluate(
+                make_policy(algo, state, len(live) if grouped else None), [c.seed for c in live]
+            )
             for cell, i, result, one in zip(live, kept, results, seed_states(state, key, grouped)):
-                save_evaluation(store, Row(cell, step, result.score, final=step == budget.train_steps,
-                                           per_task=result.per_task, metrics=metrics[i],
-                                           wall_time_s=time.time() - started), *one)
+                save_evaluation(
+                    store,
+                    Row(
+                        cell,
+                        step,
+                        result.score,
+                        final=step == budget.train_steps,
+                        per_task=result.per_task,
+                        metrics=metrics[i],
+                        wall_time_s=time.time() - started,
+                    ),
+                    *one,
+                )
                 last[cell.cell_id] = {"step": step, "score": result.score}
         for cell in live:
             store.mark_done(cell, last.get(cell.cell_id, {}))

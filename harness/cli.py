@@ -75,8 +75,10 @@ def cmd_data(args: argparse.Namespace) -> int:
     suite, dataset = _suite_and_dataset(args.task, args.profile)
     if args.action == "generate":
         elapsed = time.time() - started
-        print(f"{args.task} [{args.profile}]: {dataset.size} transitions, {dataset.num_episodes} episodes "
-              f"ready in {elapsed:.1f}s")
+        print(
+            f"{args.task} [{args.profile}]: {dataset.size} transitions, {dataset.num_episodes} episodes "
+            f"ready in {elapsed:.1f}s"
+        )
     elif args.action == "info":
         print(views.describe(dataset))
     elif args.action == "plot":
@@ -104,8 +106,9 @@ def regions_report(args: argparse.Namespace, suite: object, dataset: object) -> 
         overrides["n_clusters"] = "none" if args.n_clusters == "auto" else args.n_clusters
     if args.min_future_clusters is not None:
         overrides["min_future_clusters"] = args.min_future_clusters
-    config = apply_overrides(resolve_config(Cell(suite.name, args.task, args.algo, 0, args.profile)), overrides,
-                             owner=args.algo)
+    config = apply_overrides(
+        resolve_config(Cell(suite.name, args.task, args.algo, 0, args.profile)), overrides, owner=args.algo
+    )
     return algo.report_prepared(dataset, prepare(algo, dataset, config), config, Path(args.out))
 
 
@@ -154,18 +157,34 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(dry_run_lines(cells, args.steps, args.eval_every, args.eval_episodes))
         return 0
     out = Path(args.out or f"runs/{args.suite}-{time.strftime('%Y%m%d-%H%M%S')}")
-    opts = GridOptions(out=out, address=args.address, cpus=args.cpus, gpus=args.gpus, retries=args.retries,
-                       train_steps=args.steps, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
-                       quiet=args.quiet, seed_group=args.seed_group)
+    opts = GridOptions(
+        out=out,
+        address=args.address,
+        cpus=args.cpus,
+        gpus=args.gpus,
+        retries=args.retries,
+        train_steps=args.steps,
+        eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes,
+        quiet=args.quiet,
+        seed_group=args.seed_group,
+    )
     return run_grid(cells, opts, sys.argv[1:])
 
 
 def cmd_report(args: argparse.Namespace) -> int:
     from harness.report import render_report
 
-    text = render_report([Path(d) for d in args.dirs], fmt=args.format, preset=args.preset, mode=args.mode,
-                         rows_axis=args.rows, reference=args.reference,
-                         plots_dir=Path(args.plots) if args.plots else None, metrics=_csv(args.metrics or ""))
+    text = render_report(
+        [Path(d) for d in args.dirs],
+        fmt=args.format,
+        preset=args.preset,
+        mode=args.mode,
+        rows_axis=args.rows,
+        reference=args.reference,
+        plots_dir=Path(args.plots) if args.plots else None,
+        metrics=_csv(args.metrics or ""),
+    )
     if args.output:
         Path(args.output).write_text(text)
         print(f"wrote {args.output}")
@@ -185,9 +204,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     data = sub.add_parser("data", help="generate / inspect / plot datasets")
     dsub = data.add_subparsers(dest="action", required=True)
-    for action, text in [("generate", "make (or reuse) a task's dataset"), ("info", "print a dataset's statistics"),
-                         ("plot", "draw the maze and the dataset's trajectories"),
-                         ("regions", "cluster states, show transition regions (paper Fig. 4)")]:
+    for action, text in [
+        ("generate", "make (or reuse) a task's dataset"),
+        ("info", "print a dataset's statistics"),
+        ("plot", "draw the maze and the dataset's trajectories"),
+        ("regions", "cluster states, show transition regions (paper Fig. 4)"),
+    ]:
         d = dsub.add_parser(action, help=text)
         d.add_argument("task")
         d.add_argument("--profile", default="cpu")
@@ -215,9 +237,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--algos", required=True, help="comma-separated algorithm names")
     run.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1")
     run.add_argument("--seed-list", help="explicit comma-separated seeds")
-    run.add_argument("--seed-group", type=int, metavar="K",
-                     help="seeds of a cell trained and evaluated together in one vmapped program "
-                          "(default: every seed on a GPU, the CPU's measured default otherwise; printed)")
+    run.add_argument(
+        "--seed-group",
+        type=int,
+        metavar="K",
+        help="seeds of a cell trained and evaluated together in one vmapped program "
+        "(default: every seed on a GPU, the CPU's measured default otherwise; printed)",
+    )
     run.add_argument("--profile", default="cpu", choices=["paper", "cpu", "smoke"])
     run.add_argument("--out", help="run directory (default runs/<suite>-<timestamp>); re-use it to resume")
     run.add_argument("--set", action="append", help="ALGO.FIELD=V1[,V2...] config override / sweep axis")
@@ -243,8 +269,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="tables (Markdown/LaTeX/CSV), statistics and plots from run dirs")
     rep.add_argument("dirs", nargs="+")
     rep.add_argument("--format", default="markdown", choices=["markdown", "latex", "csv"])
-    rep.add_argument("--preset", default="main",
-                     help="a preset of a registered paper (harness.papers); NAME:ALGO for a sweep preset")
+    rep.add_argument(
+        "--preset", default="main", help="a preset of a registered paper (harness.papers); NAME:ALGO for a sweep preset"
+    )
     rep.add_argument("--metrics", help="comma-separated training metrics to tabulate (e.g. ti_error,ti_beats_stay)")
     rep.add_argument("--mode", default="final", choices=["final", "best"])
     rep.add_argument("--rows", default="task", choices=["task", "algo"])

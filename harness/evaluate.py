@@ -52,7 +52,11 @@ def split_keys(key: jax.Array) -> tuple[jax.Array, jax.Array]:
 
 
 def rollout_steps(
-    policy: Policy, envs: Sequence[EvalEnv], tasks: Sequence[EvalTask], seeds: Sequence[int], key: jax.Array,
+    policy: Policy,
+    envs: Sequence[EvalEnv],
+    tasks: Sequence[EvalTask],
+    seeds: Sequence[int],
+    key: jax.Array,
     recorder: Recorder | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """`rollout`, with the number of env steps of each episode."""
@@ -77,7 +81,11 @@ def rollout_steps(
 
 
 def rollout(
-    policy: Policy, envs: Sequence[EvalEnv], tasks: Sequence[EvalTask], seeds: Sequence[int], key: jax.Array,
+    policy: Policy,
+    envs: Sequence[EvalEnv],
+    tasks: Sequence[EvalTask],
+    seeds: Sequence[int],
+    key: jax.Array,
     recorder: Recorder | None = None,
 ) -> tuple[np.ndarray, int]:
     """Run one episode in each env (env i on tasks[i] with seeds[i]) in lockstep; final progress and
@@ -113,8 +121,13 @@ class Evaluator:
         envs = [env for s in seeds for env in self.envs[s]]
         env_seeds = [episode_seed(s, i, e, self.count) for s in seeds for i, _, e in self.plan]
         keys = jnp.stack([jax.random.PRNGKey(episode_seed(s, 0, 0, self.count)) for s in seeds])
-        progress, steps = rollout_steps(policy, envs, [t for _, t, _ in self.plan] * len(seeds), env_seeds,
-                                        keys if policy.seeds is not None else keys[0])
+        progress, steps = rollout_steps(
+            policy,
+            envs,
+            [t for _, t, _ in self.plan] * len(seeds),
+            env_seeds,
+            keys if policy.seeds is not None else keys[0],
+        )
         self.count += 1
         blocks = zip(progress.reshape(len(seeds), -1), steps.reshape(len(seeds), -1))
         return [self._evaluation(p, int(n.sum())) for p, n in blocks]

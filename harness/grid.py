@@ -36,8 +36,23 @@ THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NU
 # Seeds per program when --seed-group is not given and cells run on the CPU: on this project's 2-core
 # CPU a group trains no faster per seed than one seed alone (reports/benchmarks.md, "Seed groups").
 CPU_SEED_GROUP = 1
-VERSIONED = ("rdhrl-harness", "jax", "jaxlib", "flax", "optax", "numpy", "mujoco", "ogbench", "gymnasium",
-             "gymnasium-robotics", "minari", "ray", "scikit-learn", "pandas", "torch")
+VERSIONED = (
+    "rdhrl-harness",
+    "jax",
+    "jaxlib",
+    "flax",
+    "optax",
+    "numpy",
+    "mujoco",
+    "ogbench",
+    "gymnasium",
+    "gymnasium-robotics",
+    "minari",
+    "ray",
+    "scikit-learn",
+    "pandas",
+    "torch",
+)
 
 
 def parse_sets(sets: Sequence[str], algos: Sequence[str]) -> dict[str, list[tuple[str, list[str]]]]:
@@ -56,8 +71,9 @@ def parse_sets(sets: Sequence[str], algos: Sequence[str]) -> dict[str, list[tupl
     return axes
 
 
-def expand_cells(suite: str, tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int], profile: str,
-                 sets: Sequence[str] = ()) -> list[Cell]:
+def expand_cells(
+    suite: str, tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int], profile: str, sets: Sequence[str] = ()
+) -> list[Cell]:
     """All cells of the grid, each config override combination validated up front."""
     axes = parse_sets(sets, algos)
     cells = []
@@ -99,8 +115,13 @@ def git_revision() -> str:
     try:
         root = Path(__file__).resolve().parent.parent
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=5)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                               capture_output=True, text=True, timeout=5)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
         return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "") if rev.returncode == 0 else "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
@@ -113,8 +134,10 @@ def manifest(cells: Sequence[Cell], budgets: dict[str, Budget], argv: Sequence[s
         "git_revision": git_revision(),
         "versions": _versions(),
         "machine": {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()},
-        "cells": {c.cell_id: {"cell": asdict(c), "config": asdict(resolve_config(c)),
-                              "budget": asdict(budgets[c.cell_id])} for c in cells},
+        "cells": {
+            c.cell_id: {"cell": asdict(c), "config": asdict(resolve_config(c)), "budget": asdict(budgets[c.cell_id])}
+            for c in cells
+        },
     }
 
 
@@ -130,8 +153,10 @@ def check_resumable(store: ResultsStore, record: dict[str, Any]) -> None:
     for cell_id, entry in record["cells"].items():
         before = earlier.get(cell_id)
         if before is not None and json.loads(json.dumps(entry, default=str)) != before:
-            raise HarnessError(f"cell {cell_id} in {store.root} was started with another config or budget "
-                               f"(see its manifest.json); use a new --out to run the changed config")
+            raise HarnessError(
+                f"cell {cell_id} in {store.root} was started with another config or budget "
+                f"(see its manifest.json); use a new --out to run the changed config"
+            )
 
 
 def prepare_key(task: str, algo: Algorithm, config: Any) -> str:
@@ -153,7 +178,7 @@ def seed_groups(cells: Sequence[Cell], size: int) -> list[list[Cell]]:
     groups = []
     for members in same.values():
         k = size if get_algorithm(members[0].algo).jax else 1
-        groups.extend(members[i:i + k] for i in range(0, len(members), k))
+        groups.extend(members[i : i + k] for i in range(0, len(members), k))
     return groups
 
 
@@ -193,8 +218,9 @@ class GridOptions:
 def _thread_env(cpus: float) -> dict[str, str]:
     n = str(max(1, int(cpus)))
     env = dict.fromkeys(THREAD_VARS, n)
-    env["XLA_FLAGS"] = f"--xla_cpu_multi_thread_eigen={'true' if int(cpus) > 1 else 'false'} " \
-                       f"intra_op_parallelism_threads={n}"
+    env["XLA_FLAGS"] = (
+        f"--xla_cpu_multi_thread_eigen={'true' if int(cpus) > 1 else 'false'} intra_op_parallelism_threads={n}"
+    )
     return env
 
 
@@ -212,14 +238,22 @@ def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> i
     store.write_manifest(record)
     todo = [c for c in cells if not store.is_done(c)]
     groups = seed_groups(todo, size)
-    print(f"grid: {len(cells)} cells, {len(todo)} to run in {len(groups)} Ray tasks; seed groups of up to "
-          f"{size} ({why})", file=sys.stderr, flush=True)
+    print(
+        f"grid: {len(cells)} cells, {len(todo)} to run in {len(groups)} Ray tasks; seed groups of up to {size} ({why})",
+        file=sys.stderr,
+        flush=True,
+    )
     view = GridProgress(store, cells, quiet=opts.quiet)
     if not todo:
         view.finish()
         return 0
-    ray.init(address=opts.address, include_dashboard=False, log_to_driver=False, configure_logging=False,
-             runtime_env={"env_vars": _thread_env(opts.cpus)})
+    ray.init(
+        address=opts.address,
+        include_dashboard=False,
+        log_to_driver=False,
+        configure_logging=False,
+        runtime_env={"env_vars": _thread_env(opts.cpus)},
+    )
     try:
         local = {c.task: get_suite(c.suite).dataset(c.task, c.profile) for c in todo}  # once per task
         datasets = {task: ray.put(data) for task, data in local.items()}

@@ -152,8 +152,14 @@ class Algorithm:
 
 # Algorithm's callable fields and the Protocol each follows; required = the fields without a default.
 CALLABLES: dict[str, type] = {
-    "init": Init, "update": Update, "act": Act, "sample": Sample, "prepare": Prepare, "act_init": ActInit,
-    "act_step": ActStep, "report_prepared": ReportPrepared,
+    "init": Init,
+    "update": Update,
+    "act": Act,
+    "sample": Sample,
+    "prepare": Prepare,
+    "act_init": ActInit,
+    "act_step": ActStep,
+    "report_prepared": ReportPrepared,
 }
 REQUIRED = tuple(
     f.name for f in dataclasses.fields(Algorithm) if f.name in CALLABLES and f.default is dataclasses.MISSING

@@ -35,8 +35,7 @@ class GridProgress:
     def _counts(self, running: Sequence[Cell]) -> dict[str, int]:
         done = sum(self.store.is_done(c) for c in self.cells)
         failed = sum((self.store.root / "failed" / f"{c.cell_id}.json").exists() for c in self.cells)
-        return {"done": done, "running": len(running), "failed": failed,
-                "left": len(self.cells) - done - len(running)}
+        return {"done": done, "running": len(running), "failed": failed, "left": len(self.cells) - done - len(running)}
 
     def _eta(self, done: int) -> str:
         new = done - self.initially_done
@@ -61,13 +60,17 @@ class GridProgress:
                 if c.cell_id not in self.reported and self.store.is_done(c):
                     self.reported.add(c.cell_id)
                     step, score = self._last(c)
-                    self.console.print(f"done {c.cell_id}: step {step} score {score} "
-                                       f"({counts['done']}/{len(self.cells)} done, {counts['failed']} failed)")
+                    self.console.print(
+                        f"done {c.cell_id}: step {step} score {score} "
+                        f"({counts['done']}/{len(self.cells)} done, {counts['failed']} failed)"
+                    )
 
     def finish(self) -> None:
         self.refresh([])
         if self.live is not None:
             self.live.stop()
         counts = self._counts([])
-        self.console.print(f"grid: {counts['done']}/{len(self.cells)} cells done, {counts['failed']} failed; "
-                           f"results in {self.store.root}")
+        self.console.print(
+            f"grid: {counts['done']}/{len(self.cells)} cells done, {counts['failed']} failed; "
+            f"results in {self.store.root}"
+        )

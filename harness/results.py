@@ -67,9 +67,16 @@ class Row:
     def to_json(self) -> dict[str, Any]:
         c = self.cell
         return {
-            "cell_id": c.cell_id, "suite": c.suite, "task": c.task, "algo": c.algo,
-            "overrides": c.overrides_str, "seed": c.seed, "profile": c.profile,
-            "step": self.step, "score": self.score, "final": self.final,
+            "cell_id": c.cell_id,
+            "suite": c.suite,
+            "task": c.task,
+            "algo": c.algo,
+            "overrides": c.overrides_str,
+            "seed": c.seed,
+            "profile": c.profile,
+            "step": self.step,
+            "score": self.score,
+            "final": self.final,
             **{f"task/{k}": v for k, v in self.per_task.items()},
             **{f"metric/{k}": v for k, v in self.metrics.items()},
             "wall_time_s": self.wall_time_s,
@@ -148,8 +155,9 @@ def load_results(dirs: Iterable[Path]) -> pd.DataFrame:
     rows = []
     for d in map(Path, dirs):
         if not (d / "rows").exists() and not (d / "manifest.json").exists():
-            raise HarnessError(f"{d} is not a run directory (no manifest.json or rows/); pass a `harness run` "
-                               "--out directory")
+            raise HarnessError(
+                f"{d} is not a run directory (no manifest.json or rows/); pass a `harness run` --out directory"
+            )
         rows.extend(_read_rows(d))
     frame = pd.DataFrame(rows)
     if frame.empty:

@@ -37,10 +37,16 @@ class Episode:
 
     def summary(self, maze: dict[str, Any] | None) -> str:
         tail = self.xy[-STALL_WINDOW:]
-        parts = [f"{self.task}: " + (f"success at step {self.success_step}" if self.success_step is not None
-                                     else f"failed after {len(self.xy)} steps"),
-                 f"final distance {np.linalg.norm(self.xy[-1] - self.goal_xy):.2f}",
-                 f"position std over the last {len(tail)} steps {tail.std(0).max():.2f}"]
+        parts = [
+            f"{self.task}: "
+            + (
+                f"success at step {self.success_step}"
+                if self.success_step is not None
+                else f"failed after {len(self.xy)} steps"
+            ),
+            f"final distance {np.linalg.norm(self.xy[-1] - self.goal_xy):.2f}",
+            f"position std over the last {len(tail)} steps {tail.std(0).max():.2f}",
+        ]
         for name, t in self.targets.items():
             distinct = len(np.unique(np.round(t, 2), axis=0))
             text = f"{name}: {distinct} distinct"
@@ -72,8 +78,9 @@ def load_state(store: ResultsStore, cell: Cell, step: int | None) -> tuple[Any, 
         found = load_checkpoint(store.checkpoint_path(cell))
     else:
         if step not in steps:
-            raise HarnessError(f"no checkpoint of {cell.cell_id} at step {step}; saved steps: "
-                               f"{', '.join(map(str, steps)) or 'none'}")
+            raise HarnessError(
+                f"no checkpoint of {cell.cell_id} at step {step}; saved steps: {', '.join(map(str, steps)) or 'none'}"
+            )
         found = load_checkpoint(store.step_checkpoint_path(cell.cell_id, step))
     if found is None:
         raise HarnessError(f"{cell.cell_id} has no checkpoint in {store.root}; it has not trained yet")
@@ -95,8 +102,14 @@ def record_episodes(cell: Cell, budget: Budget, state: Any, step: int, episodes:
     frames: list[tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]] = []
     policy = make_policy(algo, state)
     goals = np.stack([env.reset(tasks[i], s)[1] for env, (i, _), s in zip(envs, plan, seeds)])
-    rollout(policy, envs, [tasks[i] for i, _ in plan], seeds, jax.random.PRNGKey(seeds[0]),
-            recorder=lambda obs, targets, done: frames.append((obs, targets, done)))
+    rollout(
+        policy,
+        envs,
+        [tasks[i] for i, _ in plan],
+        seeds,
+        jax.random.PRNGKey(seeds[0]),
+        recorder=lambda obs, targets, done: frames.append((obs, targets, done)),
+    )
     out = []
     for k, (i, _) in enumerate(plan):
         alive = [f for f in frames if not f[2][k]]
@@ -125,8 +138,16 @@ def plot_episodes(episodes: list[Episode], maze: dict[str, Any] | None, title: s
         ax.scatter(ep.xy[:, 0], ep.xy[:, 1], c=t, cmap="viridis", s=3, zorder=3)
         for (name, target), marker in zip(ep.targets.items(), markers):
             changed = np.concatenate([[True], np.any(np.abs(np.diff(target, axis=0)) > 1e-4, axis=1)])
-            ax.scatter(target[changed, 0], target[changed, 1], c=t[changed], cmap="plasma", marker=marker, s=40,
-                       zorder=4, label=f"{name} (colour = step)")
+            ax.scatter(
+                target[changed, 0],
+                target[changed, 1],
+                c=t[changed],
+                cmap="plasma",
+                marker=marker,
+                s=40,
+                zorder=4,
+                label=f"{name} (colour = step)",
+            )
             for j in np.linspace(0, len(t) - 1, 12).astype(int):
                 ax.plot([ep.xy[j, 0], target[j, 0]], [ep.xy[j, 1], target[j, 1]], color="0.3", lw=0.5, zorder=2)
         ax.scatter(*ep.xy[0], marker="o", s=90, c="green", edgecolors="black", zorder=5, label="start")
@@ -150,9 +171,13 @@ def rollouts_report(run_dir: Path, cell_id: str, step: int | None, episodes: int
     state, saved_step = load_state(ResultsStore(run_dir), cell, step)
     recorded = record_episodes(cell, budget, state, saved_step, episodes)
     meta = get_suite(cell.suite).dataset(cell.task, cell.profile).meta
-    maze = ({"maze_map": meta["maze_map"], "unit": meta.get("maze_unit", 4.0), "offset": meta.get("maze_offset", 4.0)}
-            if meta.get("maze_map") is not None else None)
+    maze = (
+        {"maze_map": meta["maze_map"], "unit": meta.get("maze_unit", 4.0), "offset": meta.get("maze_offset", 4.0)}
+        if meta.get("maze_map") is not None
+        else None
+    )
     plot_episodes(recorded, maze, f"{cell_id} at step {saved_step}", out)
     lines = [ep.summary(maze) for ep in recorded]
-    return "\n".join([*lines, f"{sum(e.success_step is not None for e in recorded)}/{len(recorded)} succeeded; "
-                                f"wrote {out}"])
+    return "\n".join(
+        [*lines, f"{sum(e.success_step is not None for e in recorded)}/{len(recorded)} succeeded; wrote {out}"]
+    )

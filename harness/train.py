@@ -85,8 +85,9 @@ class Trainer:
             raise min(failed, key=lambda d: d.step)
         return state, key, {k: float(np.mean([s[k] for s in summaries])) for k in summaries[0]}
 
-    def run_seeds(self, state: Any, key: jax.Array, step: int,
-                  num_steps: int) -> tuple[Any, jax.Array, list[dict[str, float]], list[Diverged | None]]:
+    def run_seeds(
+        self, state: Any, key: jax.Array, step: int, num_steps: int
+    ) -> tuple[Any, jax.Array, list[dict[str, float]], list[Diverged | None]]:
         """`run`, seed by seed: the new state and key, then for each seed (the one seed of an
         ungrouped trainer) the mean of each metric over the last chunk and its divergence (first
         non-finite step and metric) or None. A diverged seed trains on beside the others (vmap keeps
@@ -105,12 +106,15 @@ class Trainer:
             diverged = [d or first_divergence(m, step + offset) for d, m in zip(diverged, per_seed)]
             if all(diverged):
                 break
-        diverged = [d or (None if ok else Diverged(step + num_steps, "parameters", float("nan")))
-                    for d, ok in zip(diverged, params_finite(state, seeds))]
+        diverged = [
+            d or (None if ok else Diverged(step + num_steps, "parameters", float("nan")))
+            for d, ok in zip(diverged, params_finite(state, seeds))
+        ]
         return state, key, [chunk_means(m) for m in per_seed], diverged
 
-    def _run_host(self, state: Any, key: jax.Array, step: int,
-                  num_steps: int) -> tuple[Any, jax.Array, list[dict[str, float]], list[Diverged | None]]:
+    def _run_host(
+        self, state: Any, key: jax.Array, step: int, num_steps: int
+    ) -> tuple[Any, jax.Array, list[dict[str, float]], list[Diverged | None]]:
         sample = jax.jit(self.algo.sample, static_argnums=(2,))
         metrics: dict[str, float] = {}
         for i in range(num_steps):
@@ -227,8 +231,7 @@ class Policy:
         self.memory = self._init(self.state, self._blocks(obs), self._blocks(goals))
 
     def __call__(self, obs: np.ndarray, goals: np.ndarray, key: jax.Array) -> np.ndarray:
-        actions, self.memory, targets = self._step(self.state, self.memory, self._blocks(obs), self._blocks(goals),
-                                                   key)
+        actions, self.memory, targets = self._step(self.state, self.memory, self._blocks(obs), self._blocks(goals), key)
         self.targets = {k: self._rows(v) for k, v in targets.items()}
         return self._rows(actions)
 

@@ -102,8 +102,9 @@ class TwinCritic(nn.Module):
 
     @nn.compact
     def __call__(self, observations: jax.Array, actions: jax.Array) -> jax.Array:
-        heads = nn.vmap(MLP, variable_axes={"params": 0}, split_rngs={"params": True}, in_axes=None,
-                        out_axes=0, axis_size=2)
+        heads = nn.vmap(
+            MLP, variable_axes={"params": 0}, split_rngs={"params": True}, in_axes=None, out_axes=0, axis_size=2
+        )
         return heads((*self.hidden_dims, 1))(jnp.concatenate([observations, actions], -1)).squeeze(-1)
 
 
@@ -136,22 +137,27 @@ def init_state(seed: int, cfg: SACConfig) -> SACState:
     actor, critic = networks(cfg)
     key, k_actor, k_critic = jax.random.split(jax.random.PRNGKey(seed), 3)
     obs, act = jnp.zeros((1, OBS_DIM)), jnp.zeros((1, ACTION_DIM))
-    params = {"actor": actor.init(k_actor, obs)["params"], "critic": critic.init(k_critic, obs, act)["params"],
-              "log_alpha": jnp.zeros(())}  # alpha starts at 1 (OGBench's LogParam)
+    params = {
+        "actor": actor.init(k_actor, obs)["params"],
+        "critic": critic.init(k_critic, obs, act)["params"],
+        "log_alpha": jnp.zeros(()),
+    }  # alpha starts at 1 (OGBench's LogParam)
     target = jax.tree_util.tree_map(jnp.copy, params["critic"])  # its own buffers (donated)
     return SACState(params, target, optax.adam(cfg.lr).init(params), key, jnp.zeros((), jnp.int32))
 
 
-def sac_loss(params: dict[str, Any], target_critic: dict[str, Any], batch: dict[str, jax.Array], key: jax.Array,
-             cfg: SACConfig) -> tuple[jax.Array, dict[str, jax.Array]]:
+def sac_loss(
+    params: dict[str, Any], target_critic: dict[str, Any], batch: dict[str, jax.Array], key: jax.Array, cfg: SACConfig
+) -> tuple[jax.Array, dict[str, jax.Array]]:
     """Critic + actor + temperature losses, each differentiated only w.r.t. its own parameters."""
     actor, critic = networks(cfg)
     k_next, k_pi = jax.random.split(key)
     alpha = jnp.exp(jax.lax.stop_gradient(params["log_alpha"]))
     frozen = jax.lax.stop_gradient(params)
     # Critic: y = r + gamma * mask * (min_i Q'_i(s', a') - alpha * log pi(a'|s')), a' ~ pi(.|s').
-    next_actions, next_log_probs = tanh_gaussian_sample(k_next, *actor.apply({"params": frozen["actor"]},
-                                                                             batch["next_observations"]))
+    next_actions, next_log_probs = tanh_gaussian_sample(
+        k_next, *actor.apply({"params": frozen["actor"]}, batch["next_observations"])
+    )
     next_q = critic.apply({"params": target_critic}, batch["next_observations"], next_actions).min(0)
     target = batch["rewards"] + cfg.discount * batch["masks"] * (next_q - alpha * next_log_probs)
     q = critic.apply({"params": params["critic"]}, batch["observations"], batch["actions"])
@@ -164,8 +170,7 @@ def sac_loss(params: dict[str, Any], target_critic: dict[str, Any], batch: dict[
     entropy = -jax.lax.stop_gradient(log_probs).mean()
     target_entropy = -cfg.target_entropy_multiplier * ACTION_DIM
     alpha_loss = jnp.exp(params["log_alpha"]) * (entropy - target_entropy)
-    metrics = {"critic_loss": critic_loss, "actor_loss": actor_loss, "alpha": alpha, "entropy": entropy,
-               "q": q.mean()}
+    metrics = {"critic_loss": critic_loss, "actor_loss": actor_loss, "alpha": alpha, "entropy": entropy, "q": q.mean()}
     return critic_loss + actor_loss + alpha_loss, metrics
 
 
@@ -174,8 +179,7 @@ def sac_update(state: SACState, batch: dict[str, jax.Array], cfg: SACConfig) -> 
     grads, metrics = jax.grad(sac_loss, has_aux=True)(state.params, state.target_critic, batch, k_loss, cfg)
     updates, opt_state = optax.adam(cfg.lr).update(grads, state.opt_state, state.params)
     params = optax.apply_updates(state.params, updates)
-    target = jax.tree_util.tree_map(lambda p, t: cfg.tau * p + (1 - cfg.tau) * t, params["critic"],
-                                    state.target_critic)
+    target = jax.tree_util.tree_map(lambda p, t: cfg.tau * p + (1 - cfg.tau) * t, params["critic"], state.target_critic)
     return SACState(params, target, opt_state, key, state.steps + 1), metrics
 
 
@@ -211,17 +215,20 @@ class ReplayBuffer:
     """A flat numpy buffer of (s, a, r, mask, s') rows, sampled uniformly with a seeded generator."""
 
     def __init__(self, capacity: int, seed: int) -> None:
-        self.data = {"observations": np.zeros((capacity, OBS_DIM), np.float32),
-                     "actions": np.zeros((capacity, ACTION_DIM), np.float32),
-                     "rewards": np.zeros(capacity, np.float32), "masks": np.zeros(capacity, np.float32),
-                     "next_observations": np.zeros((capacity, OBS_DIM), np.float32)}
+        self.data = {
+            "observations": np.zeros((capacity, OBS_DIM), np.float32),
+            "actions": np.zeros((capacity, ACTION_DIM), np.float32),
+            "rewards": np.zeros(capacity, np.float32),
+            "masks": np.zeros(capacity, np.float32),
+            "next_observations": np.zeros((capacity, OBS_DIM), np.float32),
+        }
         self.size = 0
         self.rng = np.random.default_rng(seed)
 
     def add(self, **rows: np.ndarray) -> None:
         n = len(rows["rewards"])
         for name, value in rows.items():
-            self.data[name][self.size:self.size + n] = value
+            self.data[name][self.size : self.size + n] = value
         self.size += n
 
     def sample(self, num_batches: int, batch_size: int) -> dict[str, np.ndarray]:
@@ -254,8 +261,12 @@ def evaluate_directional(actor_params: dict[str, Any], cfg: SACConfig, episodes:
     return {"return_mean": float(returns.mean()), "return_std": float(returns.std()), "episodes": episodes}
 
 
-def train(cfg: SACConfig, seed: int = 0, log: Callable[[str], None] = print,
-          on_eval: Callable[[int, dict[str, Any]], None] | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
+def train(
+    cfg: SACConfig,
+    seed: int = 0,
+    log: Callable[[str], None] = print,
+    on_eval: Callable[[int, dict[str, Any]], None] | None = None,
+) -> tuple[dict[str, Any], dict[str, Any]]:
     """Train the expert; return (actor params, figures: evaluations, env steps/s, updates/s, wall time).
 
     `on_eval(env_steps, actor_params)` is called at every evaluation (e.g. to keep a snapshot)."""
@@ -296,15 +307,21 @@ def train(cfg: SACConfig, seed: int = 0, log: Callable[[str], None] = print,
             result = {"env_steps": step, **evaluate_directional(state.params["actor"], cfg, episodes, seed)}
             evaluations.append(result)
             recent = np.mean(episode_returns[-20:]) if episode_returns else float("nan")
-            log(f"step {step}: eval return {result['return_mean']:.1f} +- {result['return_std']:.1f} "
+            log(
+                f"step {step}: eval return {result['return_mean']:.1f} +- {result['return_std']:.1f} "
                 f"({episodes} ep), training return {recent:.1f}, alpha {float(metrics.get('alpha', 1.0)):.3f}, "
-                f"{time.perf_counter() - t_start:.0f} s")
+                f"{time.perf_counter() - t_start:.0f} s"
+            )
             if on_eval is not None:
                 on_eval(step, jax.device_get(state.params["actor"]))
     updates = int(state.steps)
-    figures = {"evaluations": evaluations, "updates": updates, "wall_s": round(time.perf_counter() - t_start, 1),
-               "env_steps_per_s": round(cfg.train_steps / max(t_env, 1e-9), 1),
-               "updates_per_s": round(updates / max(t_update, 1e-9), 1)}
+    figures = {
+        "evaluations": evaluations,
+        "updates": updates,
+        "wall_s": round(time.perf_counter() - t_start, 1),
+        "env_steps_per_s": round(cfg.train_steps / max(t_env, 1e-9), 1),
+        "updates_per_s": round(updates / max(t_update, 1e-9), 1),
+    }
     return jax.device_get(state.params["actor"]), figures
 
 
@@ -337,8 +354,9 @@ class ExpertPolicy:
 
     def __init__(self, path: Path | None = None) -> None:
         self.params, self.card = load_expert(path)
-        self.config = SACConfig(**{k: tuple(v) if isinstance(v, list) else v
-                                   for k, v in self.card.get("config", {}).items()})
+        self.config = SACConfig(
+            **{k: tuple(v) if isinstance(v, list) else v for k, v in self.card.get("config", {}).items()}
+        )
         self._act = deterministic_actor(self.config)
 
     def __call__(self, proprioception: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -366,37 +384,57 @@ def _versions() -> dict[str, str]:
     return {name: version(name) for name in ("jax", "flax", "optax", "mujoco", "gymnasium", "ogbench")}
 
 
-def ship(params: dict[str, Any], figures: dict[str, Any], cfg: SACConfig, seed: int, out: Path, command: str,
-         git_revision: str, log: Callable[[str], None] = print) -> dict[str, Any]:
+def ship(
+    params: dict[str, Any],
+    figures: dict[str, Any],
+    cfg: SACConfig,
+    seed: int,
+    out: Path,
+    command: str,
+    git_revision: str,
+    log: Callable[[str], None] = print,
+) -> dict[str, Any]:
     """Gate a trained actor and write it to `out` (with its card) only if it passes; return the card.
 
     A failing actor is kept beside `out` as `*-rejected.npz` (for inspection) and raises HarnessError."""
-    card = {"command": command, "seed": seed, "git_revision": git_revision, "config": asdict(cfg),
-            "versions": _versions(), "training": figures}
+    card = {
+        "command": command,
+        "seed": seed,
+        "git_revision": git_revision,
+        "config": asdict(cfg),
+        "versions": _versions(),
+        "training": figures,
+    }
     candidate = out.with_name(out.stem + "-rejected.npz")
     save_expert(candidate, params, card)
     gate = quality_gate(ExpertPolicy(candidate))
-    card["quality_gate"] = {"oracle_success": gate, "threshold": GATE_THRESHOLD, "episodes_per_maze": 50,
-                            "noise": 0.0}
+    card["quality_gate"] = {"oracle_success": gate, "threshold": GATE_THRESHOLD, "episodes_per_maze": 50, "noise": 0.0}
     log(f"quality gate (noiseless oracle-driven success): {gate}")
     if min(gate.values()) < GATE_THRESHOLD:
         save_expert(candidate, params, card)
-        raise HarnessError(f"the trained ant expert fails the quality gate ({gate}, need >= {GATE_THRESHOLD} on each); "
-                           f"not shipped, kept at {candidate}")
+        raise HarnessError(
+            f"the trained ant expert fails the quality gate ({gate}, need >= {GATE_THRESHOLD} on each); "
+            f"not shipped, kept at {candidate}"
+        )
     save_expert(out, params, card)
     candidate.unlink()
     candidate.with_suffix(".json").unlink()
     return card
 
 
-def retrain(out: Path | None = None, seed: int = 0, train_steps: int | None = None,
-            log: Callable[[str], None] = print) -> dict[str, Any]:
+def retrain(
+    out: Path | None = None, seed: int = 0, train_steps: int | None = None, log: Callable[[str], None] = print
+) -> dict[str, Any]:
     """`harness data expert ant`: train with OGBench's settings, gate, and ship to `out` (default: the package)."""
     import subprocess
 
     cfg = SACConfig() if train_steps is None else SACConfig(train_steps=train_steps)
-    revision = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              cwd=Path(__file__).parent).stdout.strip() or "unknown"
+    revision = (
+        subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent
+        ).stdout.strip()
+        or "unknown"
+    )
     params, figures = train(cfg, seed, log=log)
     command = f"harness data expert ant --seed {seed}" + (f" --steps {train_steps}" if train_steps else "")
     return ship(params, figures, cfg, seed, out or shipped_path(), command, revision, log)

@@ -90,8 +90,11 @@ GENERATED_SETTINGS: SettingsTable = (
     ("antmaze-giant-*", "hierarchical", {"discount": 0.995}),
     ("antmaze-ultra-navigate", "hierarchical", {"discount": 0.995}),
     ("antmaze-ultra-stitch", "hierarchical", {"discount": 0.995}),
-    *((f"antmaze-{maze}-{kind}", "rdhrl", {"n_clusters": n, "min_future_clusters": 4})
-      for maze, n in locomaze.RDHRL_MAZE_TRE.items() for kind in locomaze.DATASET_TYPES),
+    *(
+        (f"antmaze-{maze}-{kind}", "rdhrl", {"n_clusters": n, "min_future_clusters": 4})
+        for maze, n in locomaze.RDHRL_MAZE_TRE.items()
+        for kind in locomaze.DATASET_TYPES
+    ),
 )
 ALGO_SETTINGS: SettingsTable = (
     ("antmaze-ultra-*", "hierarchical", {"waysteps": 50}),
@@ -192,8 +195,10 @@ def fetch_minari(dataset_id: str) -> Path:
     where = minari_location() / dataset_id
     if (where / "data" / "metadata.json").is_file():
         return where  # already here: nothing to download
-    instructions = (f"on a machine with network run `minari download {dataset_id}` and copy the folder "
-                    f"{dataset_id} to {where} (the folder MINARI_DATASETS_PATH points at)")
+    instructions = (
+        f"on a machine with network run `minari download {dataset_id}` and copy the folder "
+        f"{dataset_id} to {where} (the folder MINARI_DATASETS_PATH points at)"
+    )
     require_network(minari_remote_url(), instructions)
     import minari
 
@@ -201,8 +206,9 @@ def fetch_minari(dataset_id: str) -> Path:
         minari.download_dataset(dataset_id)
     except Exception as exc:  # network/remote errors of minari/huggingface_hub: one line, with the fallback
         message = " ".join(str(exc).split())[:200]
-        raise DatasetError(f"downloading {dataset_id} failed ({type(exc).__name__}: {message}); "
-                           f"{instructions}") from exc
+        raise DatasetError(
+            f"downloading {dataset_id} failed ({type(exc).__name__}: {message}); {instructions}"
+        ) from exc
     return where
 
 
@@ -259,6 +265,7 @@ def env_to_d4rl_xy(xy: np.ndarray, maze_map: list[list[Any]], scaling: float = S
 
 def env_map_from_d4rl(maze_map: list[list[Any]]) -> list[list[Any]]:
     """The gymnasium-robotics map of a D4RL map: rows reversed (so no mirror image), 'R'/'G' -> 'r'/'g'."""
+
     def cell(c: Any) -> Any:
         return c.lower() if isinstance(c, str) else int(c)
 
@@ -311,8 +318,13 @@ def make_gym_env(task: str) -> Any:
     steps = int(ultra_layout()["max_episode_steps"]) if maze == "ultra" else EPISODE_STEPS[maze]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # "AntMaze_*-v4 is out of date": v4 is what Minari's data used
-        env = gym.make(ENV_IDS[task], maze_map=eval_env_map(maze), continuing_task=True, reset_target=False,
-                       max_episode_steps=steps)
+        env = gym.make(
+            ENV_IDS[task],
+            maze_map=eval_env_map(maze),
+            continuing_task=True,
+            reset_target=False,
+            max_episode_steps=steps,
+        )
     if maze == "ultra":
         apply_d4rl_ant_dynamics(env.unwrapped.ant_env.model)
         env.unwrapped.position_noise_range = 0.0  # D4RL's own reset noise is applied by the eval env
@@ -397,8 +409,10 @@ def _convert_xy(array: np.ndarray, offset: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class AntMazeSuite:
     name: str = "antmaze"
-    description: str = ("ant in mazes: OGBench-protocol navigate/stitch data generated here (medium/large/giant/"
-                        "ultra), and the paper's D4RL files (Minari medium/large, ultra HDF5) where placed")
+    description: str = (
+        "ant in mazes: OGBench-protocol navigate/stitch data generated here (medium/large/giant/"
+        "ultra), and the paper's D4RL files (Minari medium/large, ultra HDF5) where placed"
+    )
     tasks: tuple[str, ...] = TASKS
     experts: tuple[str, ...] = ("ant",)
 
@@ -416,17 +430,21 @@ class AntMazeSuite:
 
         card = ant_expert.retrain(out, seed=seed, train_steps=train_steps)
         final = card["training"]["evaluations"][-1]
-        return (f"ant expert: directional return {final['return_mean']:.1f} +- {final['return_std']:.1f} over "
-                f"{final['episodes']} episodes; oracle-driven success {card['quality_gate']['oracle_success']}; "
-                f"wrote {out or ant_expert.shipped_path()}")
+        return (
+            f"ant expert: directional return {final['return_mean']:.1f} +- {final['return_std']:.1f} over "
+            f"{final['episodes']} episodes; oracle-driven success {card['quality_gate']['oracle_success']}; "
+            f"wrote {out or ant_expert.shipped_path()}"
+        )
 
     def default_tasks(self) -> tuple[tuple[str, ...], str]:
         """The D4RL tasks whose files are here, else the generated tasks; and a line saying which."""
         present = tuple(t for t in D4RL_TASKS if d4rl_present(t))
         if present:
             return present, f"antmaze: D4RL files found for {', '.join(present)}; running those (the paper's data)"
-        return GENERATED.tasks, ("antmaze: no D4RL files here; running the OGBench-protocol tasks generated "
-                                 "offline with the shipped ant expert (--tasks picks others)")
+        return GENERATED.tasks, (
+            "antmaze: no D4RL files here; running the OGBench-protocol tasks generated "
+            "offline with the shipped ant expert (--tasks picks others)"
+        )
 
     def _hint(self, task: str) -> str:
         return f"run `harness data fetch {task}` where there is network"
@@ -435,8 +453,14 @@ class AntMazeSuite:
         if GENERATED.owns(task):
             return GENERATED.generate(task, profile)
         maze, kind = parse_task(task)
-        meta = {"suite": self.name, "task": task, "profile": profile, "xy_frame": "gymnasium-robotics",
-                "env_id": ENV_IDS[task], "maze_unit": SCALING}
+        meta = {
+            "suite": self.name,
+            "task": task,
+            "profile": profile,
+            "xy_frame": "gymnasium-robotics",
+            "env_id": ENV_IDS[task],
+            "maze_unit": SCALING,
+        }
         if maze != "ultra":
             from harness.data.loaders import load_minari
 
@@ -446,8 +470,11 @@ class AntMazeSuite:
 
         path = ultra_path(kind)
         url = ULTRA_URL.format(name=path.name)
-        data = load_d4rl_hdf5(path, recompute_ends_from_xy=ULTRA_XY_JUMP,
-                              hint=f"{self._hint(task)}, or download {url} to that path by hand")
+        data = load_d4rl_hdf5(
+            path,
+            recompute_ends_from_xy=ULTRA_XY_JUMP,
+            hint=f"{self._hint(task)}, or download {url} to that path by hand",
+        )
         d4rl_map = ultra_d4rl_map()
         offset = d4rl_to_env_offset(d4rl_map)
         extras = dict(data.extras)
@@ -456,8 +483,10 @@ class AntMazeSuite:
                 extras[key] = _convert_xy(extras[key], offset)
         meta.update(env_maze_map=env_map_from_d4rl(d4rl_map), d4rl_to_env_offset=offset.tolist())
         return dataclasses.replace(
-            data, observations=_convert_xy(data.observations, offset),
-            next_observations=_convert_xy(data.next_observations, offset), extras=extras,
+            data,
+            observations=_convert_xy(data.observations, offset),
+            next_observations=_convert_xy(data.next_observations, offset),
+            extras=extras,
             meta={**data.meta, **meta},
         )
 

@@ -80,13 +80,20 @@ def _check_task(task: str) -> None:
 class _ArraysOnlyUnpickler(pickle.Unpickler):
     """Resolves only the globals numpy arrays and plain containers need; anything else is refused."""
 
-    ALLOWED = frozenset({
-        ("numpy", "ndarray"), ("numpy", "dtype"),
-        ("numpy.core.multiarray", "_reconstruct"), ("numpy._core.multiarray", "_reconstruct"),
-        ("numpy.core.multiarray", "scalar"), ("numpy._core.multiarray", "scalar"),
-        ("numpy.core.numeric", "_frombuffer"), ("numpy._core.numeric", "_frombuffer"),
-        ("_codecs", "encode"), ("collections", "OrderedDict"),
-    })
+    ALLOWED = frozenset(
+        {
+            ("numpy", "ndarray"),
+            ("numpy", "dtype"),
+            ("numpy.core.multiarray", "_reconstruct"),
+            ("numpy._core.multiarray", "_reconstruct"),
+            ("numpy.core.multiarray", "scalar"),
+            ("numpy._core.multiarray", "scalar"),
+            ("numpy.core.numeric", "_frombuffer"),
+            ("numpy._core.numeric", "_frombuffer"),
+            ("_codecs", "encode"),
+            ("collections", "OrderedDict"),
+        }
+    )
 
     def find_class(self, module: str, name: str) -> Any:
         if (module, name) not in self.ALLOWED:
@@ -107,8 +114,10 @@ def _episodes_to_arrays(data: Any, src: Path) -> dict[str, np.ndarray]:
         if len(obs) < len(episode["dones"]) or len(obs) < 2:
             continue  # HIQL: skip incomplete trajectories
         if obs.ndim != 2 or obs.shape[1] < OBS_DIM or acts.ndim != 2 or acts.shape[1] != ACTION_DIM:
-            raise DatasetError(f"{src}: episode {k} has obs {obs.shape} and actions {acts.shape}; expected "
-                               f"(T, >={OBS_DIM}) and (T, {ACTION_DIM})")
+            raise DatasetError(
+                f"{src}: episode {k} has obs {obs.shape} and actions {acts.shape}; expected "
+                f"(T, >={OBS_DIM}) and (T, {ACTION_DIM})"
+            )
         if len(acts) < len(obs) - 1:
             raise DatasetError(f"{src}: episode {k} has {len(acts)} actions for {len(obs)} states")
         rows = np.zeros((len(obs), ACTION_DIM), dtype=np.float32)
@@ -120,12 +129,16 @@ def _episodes_to_arrays(data: Any, src: Path) -> dict[str, np.ndarray]:
         terminals.append(np.arange(len(obs)) == len(obs) - 1)
     if not observations:
         raise DatasetError(f"{src} has no complete episodes")
-    return {"observations": np.concatenate(observations), "actions": np.concatenate(actions),
-            "terminals": np.concatenate(terminals)}
+    return {
+        "observations": np.concatenate(observations),
+        "actions": np.concatenate(actions),
+        "terminals": np.concatenate(terminals),
+    }
 
 
-def convert_calvin_pickle(src: str | os.PathLike[str], dst: str | os.PathLike[str] | None = None,
-                          allow_pickle: bool = False) -> Path:
+def convert_calvin_pickle(
+    src: str | os.PathLike[str], dst: str | os.PathLike[str] | None = None, allow_pickle: bool = False
+) -> Path:
     """Convert HIQL's `calvin.gz` (gzip-compressed pickle) once into an OGBench-format .npz (atomic write).
 
     Refuses unless `allow_pickle` is True: only convert files whose origin you trust. Even then the
@@ -149,8 +162,10 @@ def convert_calvin_pickle(src: str | os.PathLike[str], dst: str | os.PathLike[st
     except pickle.UnpicklingError as exc:
         raise DatasetError(f"refusing to load {src}: {exc}") from exc
     except (OSError, EOFError, ValueError, TypeError, zlib.error, AttributeError, IndexError) as exc:
-        raise DatasetError(f"{src} is truncated, corrupt or not a gzip-compressed pickle "
-                           f"({type(exc).__name__}: {exc}); fetch calvin.gz again") from exc
+        raise DatasetError(
+            f"{src} is truncated, corrupt or not a gzip-compressed pickle "
+            f"({type(exc).__name__}: {exc}); fetch calvin.gz again"
+        ) from exc
     return write_ogbench_npz(dst, **_episodes_to_arrays(data, src))
 
 
@@ -170,9 +185,21 @@ class HiqlCalvinBackend:
     hydra config `calvin.yaml` (scene D, static camera only, the 4 customized tasks) in CALVIN_CONF_DIR.
     Not exercised by the tests here (no calvin_env); it follows HIQL's code step for step."""
 
-    HIQL_ONLY_KEYS = ("id", "screen_size", "action_repeat", "frame_stack", "absorbing_state", "pixel_ob",
-                      "state_ob", "num_sequences", "data_path", "save_dir", "record", "max_episode_steps",
-                      "reward_norm")
+    HIQL_ONLY_KEYS = (
+        "id",
+        "screen_size",
+        "action_repeat",
+        "frame_stack",
+        "absorbing_state",
+        "pixel_ob",
+        "state_ob",
+        "num_sequences",
+        "data_path",
+        "save_dir",
+        "record",
+        "max_episode_steps",
+        "reward_norm",
+    )
 
     def __init__(self) -> None:
         conf_dir = os.environ.get("CALVIN_CONF_DIR")
@@ -239,8 +266,11 @@ class CalvinEvalEnv:
         obs, done_tasks = self.backend.step(np.asarray(action))
         self.t += 1
         count = len(set(done_tasks) & set(SUBTASKS))
-        return (np.asarray(obs, dtype=np.float32), count / len(SUBTASKS),
-                count == len(SUBTASKS) or self.t >= self.max_episode_steps)
+        return (
+            np.asarray(obs, dtype=np.float32),
+            count / len(SUBTASKS),
+            count == len(SUBTASKS) or self.t >= self.max_episode_steps,
+        )
 
 
 def calvin_env_available() -> bool:
@@ -269,12 +299,16 @@ class CalvinSuite:
     def _missing(self) -> DatasetError:
         gz, npz = pickle_path(), npz_path()
         if gz.is_file():
-            return DatasetError(f"CALVIN data {npz} not found, but {gz} is there: convert it once with "
-                                f"`python -m suites.calvin convert {gz} --allow-pickle` (it is a pickle; only if "
-                                "you trust its origin)")
-        return DatasetError(f"CALVIN data {npz} not found; download HIQL's calvin.gz (instructions at "
-                            f"github.com/clvrai/skimo), place it at {gz} and run `python -m suites.calvin convert "
-                            f"{gz} --allow-pickle`")
+            return DatasetError(
+                f"CALVIN data {npz} not found, but {gz} is there: convert it once with "
+                f"`python -m suites.calvin convert {gz} --allow-pickle` (it is a pickle; only if "
+                "you trust its origin)"
+            )
+        return DatasetError(
+            f"CALVIN data {npz} not found; download HIQL's calvin.gz (instructions at "
+            f"github.com/clvrai/skimo), place it at {gz} and run `python -m suites.calvin convert "
+            f"{gz} --allow-pickle`"
+        )
 
     def dataset(self, task: str, profile: str) -> GoalDataset:
         from harness.data.loaders import load_ogbench_npz

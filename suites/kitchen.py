@@ -112,16 +112,28 @@ class KitchenSuite:
         from harness.data.loaders import load_minari
 
         parse_task(task)
-        data = load_minari(MINARI_IDS[task], observation_keys=["observation"],
-                           hint=f"run `harness data fetch {task}` where there is network")
+        data = load_minari(
+            MINARI_IDS[task],
+            observation_keys=["observation"],
+            hint=f"run `harness data fetch {task}` where there is network",
+        )
         if data.obs_dim != RAW_OBS_DIM:
-            raise DatasetError(f"Minari dataset {MINARI_IDS[task]!r} has {data.obs_dim}-dim observations, expected "
-                               "FrankaKitchen-v1's 59; fetch it again")
+            raise DatasetError(
+                f"Minari dataset {MINARI_IDS[task]!r} has {data.obs_dim}-dim observations, expected "
+                "FrankaKitchen-v1's 59; fetch it again"
+            )
         return dataclasses.replace(
-            data, observations=data.observations[:, QPOS_INDEX],
+            data,
+            observations=data.observations[:, QPOS_INDEX],
             next_observations=data.next_observations[:, QPOS_INDEX],
-            meta={**data.meta, "suite": self.name, "task": task, "profile": profile, "minari_id": MINARI_IDS[task],
-                  "subtasks": list(SUBTASKS[task])},
+            meta={
+                **data.meta,
+                "suite": self.name,
+                "task": task,
+                "profile": profile,
+                "minari_id": MINARI_IDS[task],
+                "subtasks": list(SUBTASKS[task]),
+            },
         )
 
     def fetch(self, task: str) -> Path:

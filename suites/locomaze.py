@@ -160,8 +160,9 @@ def controller(loco: str) -> Controller:
     return ant_controller(_shipped_ant_expert())
 
 
-def _start_and_goal(rng: np.random.Generator, kind: str, oracle: MazeOracle,
-                    vertices: list[tuple[int, int]]) -> tuple[tuple[int, int], tuple[int, int]]:
+def _start_and_goal(
+    rng: np.random.Generator, kind: str, oracle: MazeOracle, vertices: list[tuple[int, int]]
+) -> tuple[tuple[int, int], tuple[int, int]]:
     init_ij = oracle.cells[rng.integers(len(oracle.cells))]
     if kind == "navigate":
         return init_ij, vertices[rng.integers(len(vertices))]
@@ -208,8 +209,16 @@ def _single_threaded_worker() -> None:
 
 
 def generate_arrays(
-    task: str, loco: str, maze: str, kind: str, size: tuple[int, int], seed: int = 0, workers: int | None = None,
-    noise: float | None = None, progress: bool = True, label: str = "",
+    task: str,
+    loco: str,
+    maze: str,
+    kind: str,
+    size: tuple[int, int],
+    seed: int = 0,
+    workers: int | None = None,
+    noise: float | None = None,
+    progress: bool = True,
+    label: str = "",
 ) -> dict[str, np.ndarray]:
     """OGBench-format arrays (observations, actions, terminals, qpos, qvel) for `task`.
 
@@ -220,8 +229,10 @@ def generate_arrays(
     noise = ACTION_NOISE[loco] if noise is None else noise
     workers = workers or min(os.cpu_count() or 1, 8)
     chunk = max(1, min(50, num_episodes // (4 * workers) or 1))
-    jobs = [(task, loco, maze, kind, seed, list(range(s, min(s + chunk, num_episodes))), steps, noise)
-            for s in range(0, num_episodes, chunk)]
+    jobs = [
+        (task, loco, maze, kind, seed, list(range(s, min(s + chunk, num_episodes))), steps, noise)
+        for s in range(0, num_episodes, chunk)
+    ]
     bar = tqdm(total=num_episodes * steps, desc=f"generate {task}{label}", unit="step", disable=not progress)
     parts = []
     if workers == 1:
@@ -299,12 +310,29 @@ class GeneratedMazes:
         self.parse(task)
         return data_dir() / self.directory / f"{task}-{profile}-seed{seed}.npz"
 
-    def arrays(self, task: str, profile: str, seed: int = 0, workers: int | None = None,
-               noise: float | None = None, size: tuple[int, int] | None = None,
-               progress: bool = True) -> dict[str, np.ndarray]:
+    def arrays(
+        self,
+        task: str,
+        profile: str,
+        seed: int = 0,
+        workers: int | None = None,
+        noise: float | None = None,
+        size: tuple[int, int] | None = None,
+        progress: bool = True,
+    ) -> dict[str, np.ndarray]:
         maze, kind = self.parse(task)
-        return generate_arrays(task, self.loco, maze, kind, size or dataset_size(maze, kind, profile), seed=seed,
-                               workers=workers, noise=noise, progress=progress, label=f" [{profile}]")
+        return generate_arrays(
+            task,
+            self.loco,
+            maze,
+            kind,
+            size or dataset_size(maze, kind, profile),
+            seed=seed,
+            workers=workers,
+            noise=noise,
+            progress=progress,
+            label=f" [{profile}]",
+        )
 
     def generate(self, task: str, profile: str, seed: int = 0, workers: int | None = None) -> GoalDataset:
         """Generate (or reuse the cached) dataset."""
@@ -321,16 +349,27 @@ class GeneratedMazes:
         arrays = self.arrays(task, profile, seed=seed, workers=workers)
         write_ogbench_npz(path.with_name(path.stem + "-ogbench.npz"), **arrays)  # loadable by OGBench tools
         dataset = from_trajectory_arrays(
-            arrays["observations"], arrays["actions"], arrays["terminals"], goal_dims=self.goal_dims,
-            extras={"qpos": arrays["qpos"], "qvel": arrays["qvel"]}, meta=meta,
+            arrays["observations"],
+            arrays["actions"],
+            arrays["terminals"],
+            goal_dims=self.goal_dims,
+            extras={"qpos": arrays["qpos"], "qvel": arrays["qvel"]},
+            meta=meta,
         )
         dataset.save_npz(path)
         return dataset
 
     def meta(self, task: str, profile: str, seed: int) -> dict[str, Any]:
         maze, kind = self.parse(task)
-        return {"task": task, "profile": profile, "seed": seed, "maze": maze, "kind": kind,
-                "loco": self.loco, **maze_meta(maze_map(self.loco, maze))}
+        return {
+            "task": task,
+            "profile": profile,
+            "seed": seed,
+            "maze": maze,
+            "kind": kind,
+            "loco": self.loco,
+            **maze_meta(maze_map(self.loco, maze)),
+        }
 
     def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:
         self.parse(task)

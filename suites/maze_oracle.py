@@ -42,10 +42,12 @@ def vertex_cells(maze_map: np.ndarray) -> list[tuple[int, int]]:
     """Free cells that are not straight hallway cells (OGBench samples navigate goals from these)."""
     out = []
     for i, j in free_cells(maze_map):
-        vertical = maze_map[i - 1, j] == 0 and maze_map[i + 1, j] == 0 and maze_map[i, j - 1] == 1 and maze_map[
-            i, j + 1] == 1
-        horizontal = maze_map[i, j - 1] == 0 and maze_map[i, j + 1] == 0 and maze_map[i - 1, j] == 1 and maze_map[
-            i + 1, j] == 1
+        vertical = (
+            maze_map[i - 1, j] == 0 and maze_map[i + 1, j] == 0 and maze_map[i, j - 1] == 1 and maze_map[i, j + 1] == 1
+        )
+        horizontal = (
+            maze_map[i, j - 1] == 0 and maze_map[i, j + 1] == 0 and maze_map[i - 1, j] == 1 and maze_map[i + 1, j] == 1
+        )
         if not (vertical or horizontal):
             out.append((i, j))
     return out

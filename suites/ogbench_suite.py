@@ -103,7 +103,7 @@ class OGBenchSuite:
         data = load_ogbench_npz(
             dataset_path(task),
             hint=f"run `harness data fetch {task}` where there is network, or place {task}.npz in "
-                 f"{dataset_dir()} (OGBENCH_DATA_DIR)",
+            f"{dataset_dir()} (OGBENCH_DATA_DIR)",
         )
         data.meta.update(suite=self.name, task=task, profile=profile, env_id=env_name(task))
         return data
@@ -122,8 +122,10 @@ class OGBenchSuite:
         try:
             ogbench.download_datasets([task], str(dataset_dir()))
         except Exception as exc:  # urllib/OS errors mid-download: one line with the manual route
-            raise DatasetError(f"downloading {names} failed ({type(exc).__name__}: {exc}); download them from "
-                               f"{DATASET_URL}/ by hand into {dataset_dir()}") from exc
+            raise DatasetError(
+                f"downloading {names} failed ({type(exc).__name__}: {exc}); download them from "
+                f"{DATASET_URL}/ by hand into {dataset_dir()}"
+            ) from exc
         return path
 
     def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:

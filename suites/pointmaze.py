@@ -42,8 +42,10 @@ ALGO_SETTINGS: SettingsTable = (
     ("pointmaze-*-navigate", "hierarchical", {"high_p_randomgoal": 0.0}),
     ("pointmaze-*-stitch", "hierarchical", {"high_p_randomgoal": 0.5}),
     ("pointmaze-giant-*", "hierarchical", {"discount": 0.995}),
-    *((f"pointmaze-{maze}-*", "rdhrl", {"n_clusters": n, "min_future_clusters": 4})
-      for maze, n in locomaze.RDHRL_MAZE_TRE.items()),
+    *(
+        (f"pointmaze-{maze}-*", "rdhrl", {"n_clusters": n, "min_future_clusters": 4})
+        for maze, n in locomaze.RDHRL_MAZE_TRE.items()
+    ),
 )
 
 MAZES_DATA = locomaze.GeneratedMazes(loco="point", prefix="pointmaze", directory="pointmaze", goal_dims=(0, 1))
@@ -54,9 +56,15 @@ def parse_task(task: str) -> tuple[str, str]:
     return MAZES_DATA.parse(task)
 
 
-def generate_arrays(task: str, profile: str, seed: int = 0, workers: int | None = None,
-                    noise: float | None = None, size: tuple[int, int] | None = None,
-                    progress: bool = True) -> dict[str, np.ndarray]:
+def generate_arrays(
+    task: str,
+    profile: str,
+    seed: int = 0,
+    workers: int | None = None,
+    noise: float | None = None,
+    size: tuple[int, int] | None = None,
+    progress: bool = True,
+) -> dict[str, np.ndarray]:
     """OGBench-format arrays of `task` (locomaze.generate_arrays): deterministic per episode."""
     return MAZES_DATA.arrays(task, profile, seed, workers, noise, size, progress)
 

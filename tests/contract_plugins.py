@@ -11,8 +11,15 @@ import numpy as np
 from algorithms import gcbc
 from harness.plugin import Algorithm
 
-GOOD: dict[str, Any] = dict(name="broken", description="test plugin breaking the contract", configs=gcbc.GCBC.configs,
-                            init=gcbc.init, update=gcbc.update, act=gcbc.act, sample=gcbc.sample)
+GOOD: dict[str, Any] = dict(
+    name="broken",
+    description="test plugin breaking the contract",
+    configs=gcbc.GCBC.configs,
+    init=gcbc.init,
+    update=gcbc.update,
+    act=gcbc.act,
+    sample=gcbc.sample,
+)
 
 
 @dataclass
@@ -32,19 +39,31 @@ def update_without_batch(state):  # noqa: ANN001, ANN201
 # Algorithm arguments breaking an assumption checked at construction -> the end of the one-line error.
 BROKEN_AT_CONSTRUCTION: dict[str, tuple[dict[str, Any], str]] = {
     "missing sample": ({**GOOD, "sample": None}, "sample is missing (required: init, update, act, sample)"),
-    "act not callable": ({**GOOD, "act": "gcbc.act"},
-                         "act must be a callable (state, obs, goal, key, temperature), not str"),
-    "update without batch": ({**GOOD, "update": update_without_batch},
-                             "update must take 2 positional arguments (state, batch)"),
-    "act_step alone": ({**GOOD, "act_step": lambda s, m, o, g, k, t: (o, m, {})},
-                       "act_init and act_step come together (one of them is None)"),
+    "act not callable": (
+        {**GOOD, "act": "gcbc.act"},
+        "act must be a callable (state, obs, goal, key, temperature), not str",
+    ),
+    "update without batch": (
+        {**GOOD, "update": update_without_batch},
+        "update must take 2 positional arguments (state, batch)",
+    ),
+    "act_step alone": (
+        {**GOOD, "act_step": lambda s, m, o, g, k, t: (o, m, {})},
+        "act_init and act_step come together (one of them is None)",
+    ),
     "no profile": ({**GOOD, "configs": {}}, "configs names no profile"),
-    "dict config": ({**GOOD, "configs": {"cpu": {"batch_size": 8}}},
-                    "configs['cpu'] (dict) must be a dataclass instance"),
-    "mutable config": ({**GOOD, "configs": {"cpu": MutableConfig()}},
-                       "configs['cpu'] (MutableConfig) must be a frozen dataclass: @dataclass(frozen=True)"),
-    "list in config": ({**GOOD, "configs": {"cpu": ListConfig()}},
-                       "configs['cpu'] (ListConfig) must be hashable (tuples, not lists): unhashable type: 'list'"),
+    "dict config": (
+        {**GOOD, "configs": {"cpu": {"batch_size": 8}}},
+        "configs['cpu'] (dict) must be a dataclass instance",
+    ),
+    "mutable config": (
+        {**GOOD, "configs": {"cpu": MutableConfig()}},
+        "configs['cpu'] (MutableConfig) must be a frozen dataclass: @dataclass(frozen=True)",
+    ),
+    "list in config": (
+        {**GOOD, "configs": {"cpu": ListConfig()}},
+        "configs['cpu'] (ListConfig) must be hashable (tuples, not lists): unhashable type: 'list'",
+    ),
 }
 
 

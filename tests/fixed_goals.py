@@ -14,8 +14,9 @@ class FixedGoals:
         self.pairs, self.max_steps = pairs, max_steps
 
     def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:
-        return tuple(EvalTask(f"pair{i}", {"task_info": {"init_ij": a, "goal_ij": b}})
-                     for i, (a, b) in enumerate(self.pairs))
+        return tuple(
+            EvalTask(f"pair{i}", {"task_info": {"init_ij": a, "goal_ij": b}}) for i, (a, b) in enumerate(self.pairs)
+        )
 
     def make_env(self, task: str):  # noqa: ANN201
         env = SUITE.make_env(task)

@@ -29,7 +29,10 @@ NAN_AT = Algorithm(
     name="nan-at",
     description="test plugin: GCBC whose loss is NaN at step 150",
     configs={p: NaNConfig(**dataclasses.asdict(c)) for p, c in gcbc.GCBC.configs.items()},
-    init=gcbc.init, update=update, act=gcbc.act, sample=gcbc.sample,
+    init=gcbc.init,
+    update=update,
+    act=gcbc.act,
+    sample=gcbc.sample,
 )
 
 NAN_SEED = 1  # the one seed of NAN_ONE_SEED whose loss is NaN at NAN_AT_STEP
@@ -51,5 +54,8 @@ NAN_ONE_SEED = Algorithm(
     name="nan-seed",
     description="test plugin: GCBC whose loss is NaN at step 150 for seed 1 only",
     configs=NAN_AT.configs,
-    init=init_marking_seed, update=update_one_seed, act=gcbc.act, sample=gcbc.sample,
+    init=init_marking_seed,
+    update=update_one_seed,
+    act=gcbc.act,
+    sample=gcbc.sample,
 )

@@ -29,8 +29,9 @@ def _imitation_loss(metrics: dict[str, float]) -> float:
 
 
 def _learning_config(algo):  # noqa: ANN001, ANN202
-    return dataclasses.replace(algo.config("smoke"), **({"waysteps": 10} if hasattr(algo.config("smoke"), "waysteps")
-                                                       else {}))
+    return dataclasses.replace(
+        algo.config("smoke"), **({"waysteps": 10} if hasattr(algo.config("smoke"), "waysteps") else {})
+    )
 
 
 @pytest.mark.parametrize("name", BASELINES + (["torch-gcbc"] if "torch-gcbc" in algorithms() else []))
@@ -89,8 +90,9 @@ def test_vmap_over_seeds_matches_separate_runs(medium_navigate) -> None:  # noqa
     config = algo.config("smoke")
     tables = device_tables(medium_navigate)
     spec = Spec(medium_navigate.obs_dim, 2)
-    stacked = Trainer(algo, config, tables, chunk=10, vmap_seeds=True).run(*init_state(algo, spec, config, [0, 1]),
-                                                                             0, 10)[0]
+    stacked = Trainer(algo, config, tables, chunk=10, vmap_seeds=True).run(
+        *init_state(algo, spec, config, [0, 1]), 0, 10
+    )[0]
     alone = Trainer(algo, config, tables, chunk=10).run(*init_state(algo, spec, config, 1), 0, 10)[0]
     for x, y in zip(_params(stacked), _params(alone)):
         np.testing.assert_allclose(x[1], y, rtol=1e-5, atol=1e-6)

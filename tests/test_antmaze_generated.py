@@ -81,18 +81,36 @@ def test_generated_dataset_round_trips_through_the_ogbench_loader(offline: Path)
     np.testing.assert_array_equal(theirs["next_observations"], data.next_observations)
 
 
-def test_tasks_work_offline_and_the_run_says_which(offline: Path, monkeypatch: pytest.MonkeyPatch,
-                                                   capsys: pytest.CaptureFixture[str]) -> None:
+def test_tasks_work_offline_and_the_run_says_which(
+    offline: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     import harness.grid
     from harness import cli
 
-    assert set(A.GENERATED.tasks) == {f"antmaze-{m}-{k}" for m in ("medium", "large", "giant", "ultra")
-                                      for k in ("navigate", "stitch")}
+    assert set(A.GENERATED.tasks) == {
+        f"antmaze-{m}-{k}" for m in ("medium", "large", "giant", "ultra") for k in ("navigate", "stitch")
+    }
     assert A.SUITE.tasks == A.D4RL_TASKS + A.GENERATED.tasks
     seen: list = []
     monkeypatch.setattr(harness.grid, "run_grid", lambda cells, opts, argv: seen.extend(cells) or 0)
-    assert cli.main(["run", "--suite", "antmaze", "--algos", "hiql,rdhrl", "--seeds", "3", "--profile", "cpu",
-                     "--out", str(offline / "run")]) == 0
+    assert (
+        cli.main(
+            [
+                "run",
+                "--suite",
+                "antmaze",
+                "--algos",
+                "hiql,rdhrl",
+                "--seeds",
+                "3",
+                "--profile",
+                "cpu",
+                "--out",
+                str(offline / "run"),
+            ]
+        )
+        == 0
+    )
     first = capsys.readouterr().out.splitlines()[0]
     assert "no D4RL files" in first and "generated" in first
     assert {c.task for c in seen} == set(A.GENERATED.tasks) and len(seen) == 8 * 2 * 3
@@ -129,8 +147,28 @@ def test_sac_trains_a_few_fused_steps() -> None:
 
 
 def test_generated_antmaze_smoke_cell(offline: Path) -> None:
-    proc = harness("run", "--suite", "antmaze", "--tasks", "antmaze-medium-stitch", "--algos", "gcbc", "--seeds", "1",
-                   "--profile", "smoke", "--steps", "100", "--eval-every", "100", "--eval-episodes", "1", "--quiet",
-                   "--out", str(offline / "run"), env={"HARNESS_HOME": str(offline / "home")})
+    proc = harness(
+        "run",
+        "--suite",
+        "antmaze",
+        "--tasks",
+        "antmaze-medium-stitch",
+        "--algos",
+        "gcbc",
+        "--seeds",
+        "1",
+        "--profile",
+        "smoke",
+        "--steps",
+        "100",
+        "--eval-every",
+        "100",
+        "--eval-episodes",
+        "1",
+        "--quiet",
+        "--out",
+        str(offline / "run"),
+        env={"HARNESS_HOME": str(offline / "home")},
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert len(list((offline / "run" / "rows").glob("*/*.json"))) == 1

@@ -25,8 +25,18 @@ def test_example_plugin_is_listed_and_trains_a_smoke_cell(tmp_path: Path, sessio
     if "torch-gcbc" not in algorithms():
         pytest.skip("examples/torch_gcbc is not installed (./setup.sh installs it)")
     assert "torch-gcbc" in harness("list", "algorithms").stdout
-    proc = harness("run", "--tasks", "pointmaze-medium-navigate", "--algos", "torch-gcbc", "--seeds", "1",
-                   "--out", str(tmp_path / "run"), *SMOKE)
+    proc = harness(
+        "run",
+        "--tasks",
+        "pointmaze-medium-navigate",
+        "--algos",
+        "torch-gcbc",
+        "--seeds",
+        "1",
+        "--out",
+        str(tmp_path / "run"),
+        *SMOKE,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert len(list((tmp_path / "run" / "rows").glob("*/*.json"))) == 2
 
@@ -39,8 +49,17 @@ def test_data_commands(tmp_path: Path, session_home: Path) -> None:
     plot = tmp_path / "plot.png"
     assert harness("data", "plot", "pointmaze-large-stitch", "--profile", "smoke", "--out", str(plot)).returncode == 0
     assert plot.stat().st_size > 10_000
-    regions = harness("data", "regions", "pointmaze-large-stitch", "--profile", "smoke", "--n-clusters", "30",
-                      "--out", str(tmp_path / "regions.png"))
+    regions = harness(
+        "data",
+        "regions",
+        "pointmaze-large-stitch",
+        "--profile",
+        "smoke",
+        "--n-clusters",
+        "30",
+        "--out",
+        str(tmp_path / "regions.png"),
+    )
     assert regions.returncode == 0 and "N = 30 clusters" in regions.stdout and (tmp_path / "regions.png").exists()
 
 
@@ -64,8 +83,9 @@ def test_regions_are_the_regions_training_uses(tmp_path: Path, session_home: Pat
 def test_rollouts_draws_a_smoke_checkpoint(tmp_path: Path, session_home: Path) -> None:
     """`harness rollouts` replays a saved cell's evaluation episodes with its g^TI drawn over time."""
     out = tmp_path / "run"
-    proc = harness("run", "--tasks", "pointmaze-medium-navigate", "--algos", "rdhrl", "--seeds", "1",
-                   "--out", str(out), *SMOKE)
+    proc = harness(
+        "run", "--tasks", "pointmaze-medium-navigate", "--algos", "rdhrl", "--seeds", "1", "--out", str(out), *SMOKE
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     cell = "pointmaze-medium-navigate__rdhrl__seed0"
     assert sorted(p.name for p in (out / "checkpoints" / cell).iterdir()) == ["step-100.pkl", "step-200.pkl"]
@@ -81,14 +101,33 @@ def test_rollouts_draws_a_smoke_checkpoint(tmp_path: Path, session_home: Path) -
     assert unknown.returncode == 2 and len(unknown.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("args, expected", [
-    (["data", "info", "pointmaze-tiny-navigate"], "unknown task 'pointmaze-tiny-navigate'; valid choices:"),
-    (["list", "tasks", "--suite", "nosuch"], "unknown suite 'nosuch'; valid choices:"),
-    (["report", "/nonexistent/run"], "is not a run directory"),
-    (["run", "--suite", "pointmaze", "--algos", "hiql", "--seeds", "0"], "--seeds must be at least 1"),
-    (["run", "--suite", "pointmaze", "--tasks", "pointmaze-medium-navigate", "--algos", "rdhrl", "--profile", "smoke",
-      "--set", "rdhrl.te_reward=papr", "--out", "/tmp/harness-never-made"], "te_reward must be 'negative' or 'paper'"),
-])
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["data", "info", "pointmaze-tiny-navigate"], "unknown task 'pointmaze-tiny-navigate'; valid choices:"),
+        (["list", "tasks", "--suite", "nosuch"], "unknown suite 'nosuch'; valid choices:"),
+        (["report", "/nonexistent/run"], "is not a run directory"),
+        (["run", "--suite", "pointmaze", "--algos", "hiql", "--seeds", "0"], "--seeds must be at least 1"),
+        (
+            [
+                "run",
+                "--suite",
+                "pointmaze",
+                "--tasks",
+                "pointmaze-medium-navigate",
+                "--algos",
+                "rdhrl",
+                "--profile",
+                "smoke",
+                "--set",
+                "rdhrl.te_reward=papr",
+                "--out",
+                "/tmp/harness-never-made",
+            ],
+            "te_reward must be 'negative' or 'paper'",
+        ),
+    ],
+)
 def test_bad_input_is_one_line(args: list[str], expected: str) -> None:
     proc = harness(*args)
     assert proc.returncode != 0
@@ -107,8 +146,13 @@ def test_truncated_hdf5_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     path = ultra_path("diverse")
     path.parent.mkdir(parents=True)
     with h5py.File(path, "w") as f:
-        for key, shape in [("observations", (5000, 29)), ("actions", (5000, 8)), ("rewards", (5000,)),
-                           ("terminals", (5000,)), ("timeouts", (5000,))]:
+        for key, shape in [
+            ("observations", (5000, 29)),
+            ("actions", (5000, 8)),
+            ("rewards", (5000,)),
+            ("terminals", (5000,)),
+            ("timeouts", (5000,)),
+        ]:
             f[key] = np.zeros(shape, np.float32)
     path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
     proc = harness("data", "info", "antmaze-ultra-diverse")
@@ -117,9 +161,24 @@ def test_truncated_hdf5_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPa
 
 
 def test_dry_run_prints_each_cells_resolved_config_and_runs_nothing(tmp_path: Path) -> None:
-    proc = harness("run", "--suite", "pointmaze", "--tasks", "pointmaze-giant-stitch", "--algos", "hiql,rdhrl",
-                   "--seeds", "2", "--set", "rdhrl.lr=1e-4", "--profile", "cpu", "--out", str(tmp_path / "run"),
-                   "--dry-run")
+    proc = harness(
+        "run",
+        "--suite",
+        "pointmaze",
+        "--tasks",
+        "pointmaze-giant-stitch",
+        "--algos",
+        "hiql,rdhrl",
+        "--seeds",
+        "2",
+        "--set",
+        "rdhrl.lr=1e-4",
+        "--profile",
+        "cpu",
+        "--out",
+        str(tmp_path / "run"),
+        "--dry-run",
+    )
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
     assert len(lines) == 4 and not (tmp_path / "run").exists()

@@ -15,14 +15,31 @@ import pytest
 from harness.results import load_failures, load_results
 
 TASKS = "pointmaze-medium-navigate,pointmaze-medium-stitch"
-SMOKE = ["--suite", "pointmaze", "--profile", "smoke", "--steps", "200", "--eval-every", "100",
-         "--eval-episodes", "1", "--quiet"]
+SMOKE = [
+    "--suite",
+    "pointmaze",
+    "--profile",
+    "smoke",
+    "--steps",
+    "200",
+    "--eval-every",
+    "100",
+    "--eval-episodes",
+    "1",
+    "--quiet",
+]
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def harness(*args: str, env: dict | None = None, timeout: float = 600) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "harness.cli", *args], capture_output=True, text=True,
-                          timeout=timeout, env={**os.environ, **(env or {})}, cwd=ROOT)
+    return subprocess.run(
+        [sys.executable, "-m", "harness.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env={**os.environ, **(env or {})},
+        cwd=ROOT,
+    )
 
 
 def rows_of(out: Path) -> dict[str, bytes]:
@@ -67,10 +84,26 @@ def test_same_command_twice_gives_same_scores(smoke_grid: Path, tmp_path: Path) 
 
 def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: Path) -> None:
     out = tmp_path / "killed"
-    args = [sys.executable, "-m", "harness.cli", "run", "--tasks", "pointmaze-medium-navigate", "--algos",
-            "gcbc", "--seeds", "4", "--out", str(out), "--cpus", "1", *SMOKE]
-    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    args = [
+        sys.executable,
+        "-m",
+        "harness.cli",
+        "run",
+        "--tasks",
+        "pointmaze-medium-navigate",
+        "--algos",
+        "gcbc",
+        "--seeds",
+        "4",
+        "--out",
+        str(out),
+        "--cpus",
+        "1",
+        *SMOKE,
+    ]
+    proc = subprocess.Popen(
+        args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
     deadline = time.time() + 300
     while time.time() < deadline and not list((out / "done").glob("*.json")):
         time.sleep(0.5)
@@ -79,8 +112,20 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
     before = rows_of(out)
     done_before = {p.name for p in (out / "done").glob("*.json")}
     assert done_before and len(done_before) < 4, "the kill should land part-way through the grid"
-    resumed = harness("run", "--tasks", "pointmaze-medium-navigate", "--algos", "gcbc", "--seeds", "4",
-                      "--out", str(out), "--cpus", "1", *SMOKE)
+    resumed = harness(
+        "run",
+        "--tasks",
+        "pointmaze-medium-navigate",
+        "--algos",
+        "gcbc",
+        "--seeds",
+        "4",
+        "--out",
+        str(out),
+        "--cpus",
+        "1",
+        *SMOKE,
+    )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     after = rows_of(out)
     finished = {k: v for k, v in before.items() if any(k.startswith(d[:-5]) for d in done_before)}
@@ -90,10 +135,20 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
 
 def test_nan_cell_fails_with_reason_and_others_finish(tmp_path: Path, session_home: Path) -> None:
     out = tmp_path / "nan"
-    env = {"HARNESS_PLUGINS": "harness.algorithms:nan-at=tests.nan_plugin:NAN_AT",
-           "PYTHONPATH": str(ROOT)}
-    proc = harness("run", "--tasks", "pointmaze-medium-navigate", "--algos", "gcbc,nan-at", "--seeds", "1",
-                   "--out", str(out), *SMOKE, env=env)
+    env = {"HARNESS_PLUGINS": "harness.algorithms:nan-at=tests.nan_plugin:NAN_AT", "PYTHONPATH": str(ROOT)}
+    proc = harness(
+        "run",
+        "--tasks",
+        "pointmaze-medium-navigate",
+        "--algos",
+        "gcbc,nan-at",
+        "--seeds",
+        "1",
+        "--out",
+        str(out),
+        *SMOKE,
+        env=env,
+    )
     assert proc.returncode == 1  # some cell failed
     failures = load_failures([out])
     assert list(failures["algo"]) == ["nan-at"]
@@ -106,14 +161,17 @@ def test_nan_cell_fails_with_reason_and_others_finish(tmp_path: Path, session_ho
     assert not rows[rows.algo == "nan-at"]["final"].any()  # the step-100 row stays, no final row
 
 
-@pytest.mark.parametrize("args, expected", [
-    (["--suite", "nosuch", "--algos", "gcbc"], "unknown suite 'nosuch'; valid choices: "),
-    (["--suite", "pointmaze", "--algos", "nosuch"], "unknown algorithm 'nosuch'; valid choices: "),
-    (["--suite", "pointmaze", "--algos", "gcbc", "--tasks", "pointmaze-tiny-navigate"], "unknown task"),
-    (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.lr"], "malformed --set"),
-    (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.nosuch=1"], "gcbc has no config field 'nosuch'"),
-    (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.batch_size=big"], "bad value 'big'"),
-])
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["--suite", "nosuch", "--algos", "gcbc"], "unknown suite 'nosuch'; valid choices: "),
+        (["--suite", "pointmaze", "--algos", "nosuch"], "unknown algorithm 'nosuch'; valid choices: "),
+        (["--suite", "pointmaze", "--algos", "gcbc", "--tasks", "pointmaze-tiny-navigate"], "unknown task"),
+        (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.lr"], "malformed --set"),
+        (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.nosuch=1"], "gcbc has no config field 'nosuch'"),
+        (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.batch_size=big"], "bad value 'big'"),
+    ],
+)
 def test_bad_input_is_one_clear_line(args: list[str], expected: str, tmp_path: Path) -> None:
     proc = harness("run", *args, "--out", str(tmp_path / "x"))
     assert proc.returncode != 0
@@ -125,8 +183,14 @@ def test_bad_input_is_one_clear_line(args: list[str], expected: str, tmp_path: P
 def test_sweep_axes_expand_cells() -> None:
     from harness.grid import expand_cells
 
-    cells = expand_cells("pointmaze", ["pointmaze-medium-stitch"], ["hiql", "gcbc"], [0, 1], "smoke",
-                         ["hiql.waysteps=10,25,50", "all.batch_size=32"])
+    cells = expand_cells(
+        "pointmaze",
+        ["pointmaze-medium-stitch"],
+        ["hiql", "gcbc"],
+        [0, 1],
+        "smoke",
+        ["hiql.waysteps=10,25,50", "all.batch_size=32"],
+    )
     hiql = [c for c in cells if c.algo == "hiql"]
     assert len(hiql) == 3 * 2 and len(cells) == 3 * 2 + 2
     assert {dict(c.overrides)["waysteps"] for c in hiql} == {"10", "25", "50"}

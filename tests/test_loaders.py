@@ -57,9 +57,7 @@ def _assert_same(a: GoalDataset, b: GoalDataset) -> None:
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
-def _write_d4rl(
-    path: Path, trajectories: dict[str, np.ndarray], timeouts: bool = True, **extra: np.ndarray
-) -> Path:
+def _write_d4rl(path: Path, trajectories: dict[str, np.ndarray], timeouts: bool = True, **extra: np.ndarray) -> Path:
     n = len(trajectories["observations"])
     with h5py.File(path, "w") as f:
         f["observations"] = trajectories["observations"]
@@ -94,9 +92,7 @@ def test_ogbench_npz_builds_true_transitions(tmp_path: Path, trajectories: dict[
     np.testing.assert_array_equal(data.extras["qvel"], 3.0 * obs[:, :2])
 
 
-def test_ogbench_npz_agrees_with_ogbench_load_dataset(
-    tmp_path: Path, trajectories: dict[str, np.ndarray]
-) -> None:
+def test_ogbench_npz_agrees_with_ogbench_load_dataset(tmp_path: Path, trajectories: dict[str, np.ndarray]) -> None:
     from ogbench.utils import load_dataset
 
     path = tmp_path / "data.npz"
@@ -146,9 +142,7 @@ def test_write_ogbench_npz_round_trips_and_leaves_no_temp_file(
     np.testing.assert_array_equal(load_ogbench_npz(path).observations, _expected_transitions()[0])
 
 
-def test_write_ogbench_npz_rejects_inconsistent_arrays(
-    tmp_path: Path, trajectories: dict[str, np.ndarray]
-) -> None:
+def test_write_ogbench_npz_rejects_inconsistent_arrays(tmp_path: Path, trajectories: dict[str, np.ndarray]) -> None:
     with pytest.raises(ValueError, match="one row per state"):
         write_ogbench_npz(tmp_path / "x.npz", **{**trajectories, "qpos": trajectories["qpos"][:-1]})
     with pytest.raises(ValueError, match="terminal"):
@@ -174,9 +168,7 @@ def test_d4rl_hdf5_matches_the_ogbench_npz(tmp_path: Path, trajectories: dict[st
     np.testing.assert_array_equal(data.extras["rewards"], [0, 1, 2, 4, 5, 7, 8, 9, 10])  # last rows dropped
 
 
-def test_d4rl_xy_jumps_recover_episode_boundaries(
-    tmp_path: Path, trajectories: dict[str, np.ndarray]
-) -> None:
+def test_d4rl_xy_jumps_recover_episode_boundaries(tmp_path: Path, trajectories: dict[str, np.ndarray]) -> None:
     npz = tmp_path / "data.npz"
     np.savez_compressed(npz, **trajectories)
     hdf5 = _write_d4rl(tmp_path / "antmaze-ultra.hdf5", trajectories, timeouts=False)
@@ -240,9 +232,7 @@ def _create_minari(dataset_id: str) -> None:
     )
 
 
-def test_minari_flattens_dict_observations_in_the_given_order(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_minari_flattens_dict_observations_in_the_given_order(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
     _create_minari("test/toy/simple-v0")
 
@@ -252,9 +242,7 @@ def test_minari_flattens_dict_observations_in_the_given_order(
     t = np.concatenate([np.arange(3), np.arange(5)]).astype(np.float32)
     e = np.repeat([0.0, 1.0], [3, 5]).astype(np.float32)
     np.testing.assert_array_equal(data.observations, np.stack([e, t, t + 100 * e, -t, -t], axis=1))
-    np.testing.assert_array_equal(
-        data.next_observations, np.stack([e, t + 1, t + 1 + 100 * e, -t - 1, -t - 1], 1)
-    )
+    np.testing.assert_array_equal(data.next_observations, np.stack([e, t + 1, t + 1 + 100 * e, -t - 1, -t - 1], 1))
     np.testing.assert_array_equal(np.flatnonzero(data.episode_ends), [2, 7])
     np.testing.assert_array_equal(data.actions[:, 0], e)
     np.testing.assert_array_equal(data.extras["rewards"], [0, 1, 2, 0, 1, 2, 3, 4])
@@ -295,9 +283,7 @@ def test_minari_data_collector_on_pointmaze(tmp_path: Path, monkeypatch: pytest.
     )
     env.close()
 
-    data = load_minari(
-        "pointmaze/umaze/random-v0", observation_keys=["observation", "desired_goal"], goal_dims=(0, 1)
-    )
+    data = load_minari("pointmaze/umaze/random-v0", observation_keys=["observation", "desired_goal"], goal_dims=(0, 1))
 
     source = minari.load_dataset("pointmaze/umaze/random-v0")
     episodes = list(source.iterate_episodes())
@@ -388,9 +374,7 @@ def test_unknown_minari_id_names_the_datasets_path(tmp_path: Path, monkeypatch: 
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(root))
     with pytest.raises(DatasetError) as err:
         load_minari("D4RL/antmaze/large-diverse-v1", hint="run `harness data fetch antmaze`")
-    _one_line_error(
-        err, "D4RL/antmaze/large-diverse-v1", f"MINARI_DATASETS_PATH={root}", "harness data fetch"
-    )
+    _one_line_error(err, "D4RL/antmaze/large-diverse-v1", f"MINARI_DATASETS_PATH={root}", "harness data fetch")
 
 
 def test_corrupt_minari_dataset(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

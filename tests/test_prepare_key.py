@@ -32,10 +32,15 @@ def test_prepare_reads_only_the_fields_it_declares(medium_navigate) -> None:  # 
 
 
 def test_a_learning_rate_sweep_shares_one_prepare() -> None:
-    cells = expand_cells("pointmaze", ["pointmaze-medium-navigate"], ["rdhrl", "rdhrl-te"], [0, 1], "cpu",
-                         ["rdhrl.lr=1e-4,3e-4", "rdhrl-te.lr=1e-4,3e-4"])
+    cells = expand_cells(
+        "pointmaze",
+        ["pointmaze-medium-navigate"],
+        ["rdhrl", "rdhrl-te"],
+        [0, 1],
+        "cpu",
+        ["rdhrl.lr=1e-4,3e-4", "rdhrl-te.lr=1e-4,3e-4"],
+    )
     keys = {prepare_key(c.task, get_algorithm(c.algo), resolve_config(c)) for c in cells}
     assert len(cells) == 8 and len(keys) == 1  # 2 algorithms x 2 lr x 2 seeds, one K-Means
-    swept = expand_cells("pointmaze", ["pointmaze-medium-navigate"], ["rdhrl"], [0], "cpu",
-                         ["rdhrl.n_clusters=10,20"])
+    swept = expand_cells("pointmaze", ["pointmaze-medium-navigate"], ["rdhrl"], [0], "cpu", ["rdhrl.n_clusters=10,20"])
     assert len({prepare_key(c.task, get_algorithm(c.algo), resolve_config(c)) for c in swept}) == 2

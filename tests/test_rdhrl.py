@@ -77,7 +77,7 @@ def test_tre_tables_on_the_toy() -> None:
     assert tables["region_class"].tolist() == [0, 1, 2, -1, -1, -1]
     assert sorted(tables["te_start_index"].tolist()) == sorted(TOY_TE)
     ptr, idx = tables["region_entry_ptr"], tables["region_entry_idx"]
-    assert [idx[ptr[r]:ptr[r + 1]].tolist() for r in range(3)] == [[0, 15], [3, 8], [5, 13]]
+    assert [idx[ptr[r] : ptr[r + 1]].tolist() for r in range(3)] == [[0, 15], [3, 8], [5, 13]]
 
 
 def test_tre_errors_are_one_line() -> None:
@@ -103,10 +103,16 @@ def test_prepare_on_real_data(smoke_data) -> None:
 
 def test_prepare_chooses_n_automatically(smoke_data) -> None:
     ds, _ = smoke_data
-    small = GoalDataset(ds.observations[:1000], ds.actions[:1000], ds.next_observations[:1000],
-                        np.concatenate([ds.episode_ends[:999], [True]]), ds.goal_dims)
-    prep = rdhrl.prepare(small, config("rdhrl", n_clusters=None, n_clusters_candidates=(4, 8, 12, 16),
-                                       min_future_clusters=2))
+    small = GoalDataset(
+        ds.observations[:1000],
+        ds.actions[:1000],
+        ds.next_observations[:1000],
+        np.concatenate([ds.episode_ends[:999], [True]]),
+        ds.goal_dims,
+    )
+    prep = rdhrl.prepare(
+        small, config("rdhrl", n_clusters=None, n_clusters_candidates=(4, 8, 12, 16), min_future_clusters=2)
+    )
     assert prep.info["n_clusters"] == 12  # App. C rule: the only third difference belongs to N_2
     assert len(prep.info["wcss"]) == 4 and prep.info["n_clusters_candidates"] == [4, 8, 12, 16]
 
@@ -134,13 +140,15 @@ def test_te_pairs_follow_eq_8_and_9() -> None:
     assert {0.0, 1.0} <= set(reached[at0].tolist())
     np.testing.assert_array_equal(reached, ((g >= t1) & (g <= t2p)).astype(np.float32))
     # HIQL's value_loss multiplies masks by gamma: gamma * mask = gamma^d (1 - reached)
-    np.testing.assert_allclose(cfg.discount * b["te_masks"],
-                               cfg.discount ** b["te_distance"] * (1 - reached), rtol=1e-5)
+    np.testing.assert_allclose(
+        cfg.discount * b["te_masks"], cfg.discount ** b["te_distance"] * (1 - reached), rtol=1e-5
+    )
     # te_reward="negative": -1 per step until the goal (k = g - t1) or over the whole macro-step (k = d)
     k = np.where(reached > 0, g - t1, b["te_distance"])
     np.testing.assert_allclose(b["te_rewards"], -(1 - cfg.discount**k) / (1 - cfg.discount), rtol=1e-5)
-    paper = jax.tree.map(np.asarray, sample(jax.random.PRNGKey(0), toy_tables(), config("rdhrl", batch_size=2048,
-                                                                                           te_reward="paper")))
+    paper = jax.tree.map(
+        np.asarray, sample(jax.random.PRNGKey(0), toy_tables(), config("rdhrl", batch_size=2048, te_reward="paper"))
+    )
     np.testing.assert_array_equal(paper["te_rewards"], paper["te_reached"])  # Eq. 9 literally
     cross = EPISODE[t2] != EPISODE[t1]
     np.testing.assert_array_equal(b["te_cross"], cross.astype(np.float32))
@@ -220,8 +228,9 @@ def test_ti_weights() -> None:
     per_step = rdhrl.ti_weights(adv, d, config("rdhrl", ti_alpha=2.0))
     np.testing.assert_allclose(per_step, np.minimum(np.exp(2.0 * np.array([1.0, 0.25, -1.0, 10.0])), 100.0), rtol=1e-5)
     literal = rdhrl.ti_weights(adv, d, config("rdhrl", ti_weighting="beta-d", ti_alpha=0.9))
-    np.testing.assert_allclose(literal, np.minimum(np.exp(0.9 ** np.array([10, 40, 5, 40]) * np.array(adv)), 100.0),
-                               rtol=1e-5)
+    np.testing.assert_allclose(
+        literal, np.minimum(np.exp(0.9 ** np.array([10, 40, 5, 40]) * np.array(adv)), 100.0), rtol=1e-5
+    )
 
 
 # ---------------------------------------------------------------- each variant changes its piece
@@ -229,8 +238,16 @@ def test_ti_weights() -> None:
 
 REGION_STATES = np.array([[1.0, 1.0], [5.0, 5.0], [9.0, 9.0]], np.float32)  # three regions' representatives
 CENTERS = np.array([[1.0, 1.0], [5.0, 5.0], [9.0, 9.0], [15.0, 15.0]], np.float32)  # cluster 3 is no region
-SPEC = Spec(2, 2, {"region_states": REGION_STATES, "goal_dims": [0, 1], "cluster_centers": CENTERS,
-                   "region_class": np.array([0, 1, 2, -1], np.int32)})
+SPEC = Spec(
+    2,
+    2,
+    {
+        "region_states": REGION_STATES,
+        "goal_dims": [0, 1],
+        "cluster_centers": CENTERS,
+        "region_class": np.array([0, 1, 2, -1], np.int32),
+    },
+)
 
 
 @functools.cache
@@ -245,8 +262,9 @@ def _state(name: str, **overrides) -> object:
 
 def _perturb(state, module: str):
     params = dict(state.params)
-    params[module] = jax.tree.map(lambda x: x + 0.5 * jnp.sign(jnp.sin(jnp.arange(x.size) + 1.0)).reshape(x.shape),
-                                  params[module])
+    params[module] = jax.tree.map(
+        lambda x: x + 0.5 * jnp.sign(jnp.sin(jnp.arange(x.size) + 1.0)).reshape(x.shape), params[module]
+    )
     return state.replace(params=params)
 
 
@@ -274,8 +292,9 @@ def test_rdhrl_acts_towards_the_ti_target() -> None:
         if head == "categorical":
             assert out.shape == (6, 4)  # three regions and g
             g_ti = rdhrl.decision_target(state, OBS, GOALS, jax.random.split(KEY)[0], 0.0, rdhrl.region_of(state, OBS))
-        np.testing.assert_allclose(act(state, OBS, GOALS, KEY, 0.0), act_towards(state, OBS, g_ti, k_act, 0.0),
-                                   atol=1e-6)
+        np.testing.assert_allclose(
+            act(state, OBS, GOALS, KEY, 0.0), act_towards(state, OBS, g_ti, k_act, 0.0), atol=1e-6
+        )
     # the task goal replaces g^TI where V says it is within direct_goal_steps (untrained V ~ 0: 0 steps)
     near = _state("rdhrl", ti_head="residual", direct_goal_steps=100)
     target = jax.jit(rdhrl.decision_target)
@@ -337,8 +356,9 @@ def test_ti_target_is_replanned_once_reached() -> None:
     memory = rdhrl.act_init(state, OBS, GOALS)
     _, memory, _ = rdhrl.act_step(state, memory, OBS, GOALS, KEY, 0.0)
     _, memory, targets = rdhrl.act_step(state, memory, OBS + 1, GOALS, KEY, 0.0)
-    np.testing.assert_allclose(targets["g^TI"], rdhrl.decision_target(state, OBS + 1, GOALS, jax.random.split(KEY)[0],
-                                                                       0.0), atol=1e-6)
+    np.testing.assert_allclose(
+        targets["g^TI"], rdhrl.decision_target(state, OBS + 1, GOALS, jax.random.split(KEY)[0], 0.0), atol=1e-6
+    )
     assert int(memory["age"].max()) == 1
 
 
@@ -384,11 +404,20 @@ def test_advantage_sources(smoke_data) -> None:
 
 def test_variant_configs() -> None:
     base = config("rdhrl")
-    expected = {"rdhrl-tre": {"ti_target": "2H", "ti_head": "residual"}, "rdhrl-hp": {"use_high_policy": False},
-                "rdhrl-te": {"ti_advantage": "value"}, "rdhrl-cu": {"cross_trajectory": False},
-                "rdhrl-ti": {"use_ti": False},
-                "rdhgcbc": {"low_alpha": 0.0, "high_alpha": 0.0, "rep_dim": None, "train_value": False,
-                            "high_p_randomgoal": 0.0}}
+    expected = {
+        "rdhrl-tre": {"ti_target": "2H", "ti_head": "residual"},
+        "rdhrl-hp": {"use_high_policy": False},
+        "rdhrl-te": {"ti_advantage": "value"},
+        "rdhrl-cu": {"cross_trajectory": False},
+        "rdhrl-ti": {"use_ti": False},
+        "rdhgcbc": {
+            "low_alpha": 0.0,
+            "high_alpha": 0.0,
+            "rep_dim": None,
+            "train_value": False,
+            "high_p_randomgoal": 0.0,
+        },
+    }
     for name, diff in expected.items():
         assert config(name) == dataclasses.replace(base, **diff), name
     cpu = config("rdhrl", "cpu")
@@ -422,8 +451,9 @@ def test_trains_under_the_trainer(name: str, smoke_data) -> None:
 
 
 # the real env on medium-maze tasks 1-6 BFS cells apart, 400 steps
-MID_GOALS = FixedGoals([((1, 1), (4, 4)), ((6, 6), (3, 3)), ((1, 6), (4, 5)), ((5, 3), (4, 2)), ((6, 1), (2, 4))],
-                       max_steps=400)
+MID_GOALS = FixedGoals(
+    [((1, 1), (4, 4)), ((6, 6), (3, 3)), ((1, 6), (4, 5)), ((5, 3), (4, 2)), ((6, 1), (2, 4))], max_steps=400
+)
 
 
 LEARN_STEPS = 2000

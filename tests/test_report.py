@@ -101,9 +101,7 @@ def test_failed_seed_is_excluded_and_marked(run_dir: Path) -> None:
 
 
 def test_missing_and_unfinished_seeds_are_marked(tmp_path: Path) -> None:
-    run = build_store(
-        tmp_path / "run", {(MEDIUM, "gcbc"): [40.0, 50.0], (MEDIUM, "hiql"): [80.0, 90.0, 70.0]}
-    )
+    run = build_store(tmp_path / "run", {(MEDIUM, "gcbc"): [40.0, 50.0], (MEDIUM, "hiql"): [80.0, 90.0, 70.0]})
     store = ResultsStore(run)
     store.write_row(Row(Cell("pointmaze", MEDIUM, "rdhrl", 0, "smoke"), 500, 60.0, False))  # still running
     table = report.summary_table(scores_of(run))
@@ -143,9 +141,7 @@ def test_sweep_columns_sort_numerically_and_take_table_8(tmp_path: Path) -> None
     store.write_manifest({})
     for n_clusters, score in ((100, 50.0), (20, 60.0), (60, 70.0)):
         for seed in range(2):
-            cell = Cell(
-                "antmaze", "antmaze-ultra-play-v0", "rdhrl", seed, "cpu", (("n_clusters", n_clusters),)
-            )
+            cell = Cell("antmaze", "antmaze-ultra-play-v0", "rdhrl", seed, "cpu", (("n_clusters", n_clusters),))
             store.write_row(Row(cell, 1000, score + seed, True))
     text = report.render_report([tmp_path / "run"], preset="sweep", reference="paper", stats=False)
     header = next(line for line in text.splitlines() if line.startswith("| task"))
@@ -192,9 +188,7 @@ def test_published_columns_are_labelled_and_never_bolded(tmp_path: Path) -> None
     assert "| antmaze-ultra-play-v0 | 41.0 ± 1.4 | **51.0 ± 1.4** | 39.2 ± 14.8 | 72.9 ± 5.1 |" in markdown
     assert "| task | HIQL | RD-HRL | HIQL (published) | RD-HRL (published) |" in markdown
     assert "| – | – |" in markdown
-    transposed = report.add_reference(
-        report.summary_table(scores_of(tmp_path / "run"), "algo", "task"), "main"
-    )
+    transposed = report.add_reference(report.summary_table(scores_of(tmp_path / "run"), "algo", "task"), "main")
     assert list(transposed.index) == ["hiql", "rdhrl", "hiql (published)", "rdhrl (published)"]
 
 
@@ -225,9 +219,7 @@ def test_latex_structure(run_dir: Path, tmp_path: Path) -> None:
     if shutil.which("pdflatex") is None:
         pytest.skip("pdflatex not on PATH: compiled check skipped")
     doc = tmp_path / "doc.tex"
-    doc.write_text(
-        "\\documentclass{article}\n\\usepackage{booktabs}\n\\begin{document}\n" + text + "\\end{document}\n"
-    )
+    doc.write_text("\\documentclass{article}\n\\usepackage{booktabs}\n\\begin{document}\n" + text + "\\end{document}\n")
     result = subprocess.run(
         ["pdflatex", "-interaction=nonstopmode", "-halt-on-error", doc.name],
         cwd=tmp_path,
@@ -254,9 +246,7 @@ def test_aggregate_intervals_match_direct_computation(run_dir: Path) -> None:
     hiql = np.array([[77.3, 30.0], [87.3, 40.0]])
     assert est.loc[("hiql", "Mean"), "estimate"] == pytest.approx(hiql.mean())
     assert est.loc[("hiql", "IQM"), "runs"] == 2 and est.loc[("gcbc", "IQM"), "runs"] == 3
-    assert (est["ci_low"] <= est["estimate"] + 1e-9).all() and (
-        est["estimate"] <= est["ci_high"] + 1e-9
-    ).all()
+    assert (est["ci_low"] <= est["estimate"] + 1e-9).all() and (est["estimate"] <= est["ci_high"] + 1e-9).all()
 
 
 def test_probability_of_improvement_matches_pairwise_count() -> None:
@@ -287,10 +277,7 @@ def test_paired_comparison_is_a_paired_t_test(run_dir: Path) -> None:
     )
     assert paired.loc[MEDIUM, "p_value"] == pytest.approx(test.pvalue)
     # ultra: seeds 0 and 1 pair (HIQL's seed 2 failed); identical differences give a point CI, no p-value
-    assert (
-        paired.loc[ULTRA, "pairs"] == 2
-        and paired.loc[ULTRA, "ci_low"] == paired.loc[ULTRA, "ci_high"] == 30.0
-    )
+    assert paired.loc[ULTRA, "pairs"] == 2 and paired.loc[ULTRA, "ci_low"] == paired.loc[ULTRA, "ci_high"] == 30.0
     assert np.isnan(paired.loc[ULTRA, "p_value"])
 
 
@@ -321,9 +308,7 @@ def test_csv_has_one_line_per_cell(run_dir: Path) -> None:
 def test_plots_are_written(run_dir: Path, tmp_path: Path) -> None:
     text = report.render_report([run_dir], reps=100, plots_dir=tmp_path / "plots")
     names = {"learning_curves", "per_task", "aggregate"}
-    assert {p.name for p in (tmp_path / "plots").iterdir()} == {
-        f"{n}.{e}" for n in names for e in ("png", "pdf")
-    }
+    assert {p.name for p in (tmp_path / "plots").iterdir()} == {f"{n}.{e}" for n in names for e in ("png", "pdf")}
     assert "Plots: " in text
     sweep = report.plot_sweep(
         pd.DataFrame(
@@ -354,8 +339,15 @@ def test_metrics_grid_tabulates_final_training_metrics() -> None:
 
     from harness.report import metrics_grid
 
-    rows = pd.DataFrame({"task": ["t"] * 4, "algo": ["rdhrl"] * 4, "overrides": ["", "", "", "x=1"],
-                         "final": [True, True, False, True], "metric/ti_error": [1.0, 3.0, 99.0, 5.0]})
+    rows = pd.DataFrame(
+        {
+            "task": ["t"] * 4,
+            "algo": ["rdhrl"] * 4,
+            "overrides": ["", "", "", "x=1"],
+            "final": [True, True, False, True],
+            "metric/ti_error": [1.0, 3.0, 99.0, 5.0],
+        }
+    )
     caption, header, body = metrics_grid(rows, ["rdhrl"], ["ti_error"])
     assert header == ["task", "algorithm", "seeds", "ti_error"]
     assert body == [["t", "RD-HRL", "2", "2 ± 1.4"], ["t", "RD-HRL[x=1]", "1", "5 ± 0"]]  # non-final rows ignored

@@ -78,16 +78,18 @@ def test_a_group_writes_what_single_cells_write(alone_and_grouped: tuple[Path, P
     a = json.loads((alone.root / "done" / f"{cell(1).cell_id}.json").read_text())
     b = json.loads((group.root / "done" / f"{cell(1).cell_id}.json").read_text())
     assert a.keys() == b.keys() and a["step"] == b["step"] == 200
-    (saved_alone, key_alone, _), (saved_group, key_group, _) = (load_checkpoint(s.checkpoint_path(cell(1)))
-                                                                  for s in (alone, group))
+    (saved_alone, key_alone, _), (saved_group, key_group, _) = (
+        load_checkpoint(s.checkpoint_path(cell(1))) for s in (alone, group)
+    )
     np.testing.assert_array_equal(key_alone, key_group)
     for x, y in zip(jax.tree.leaves(saved_alone), jax.tree.leaves(saved_group)):
         assert np.shape(x) == np.shape(y)  # a group's checkpoint is one seed's, not the stack
         np.testing.assert_allclose(x, y, rtol=RTOL, atol=PARAMS_ATOL)
 
 
-def test_an_interrupted_group_resumes_and_never_rewrites_rows(alone_and_grouped: tuple[Path, Path],
-                                                              tmp_path: Path, medium_navigate) -> None:  # noqa: ANN001
+def test_an_interrupted_group_resumes_and_never_rewrites_rows(
+    alone_and_grouped: tuple[Path, Path], tmp_path: Path, medium_navigate
+) -> None:  # noqa: ANN001
     out = tmp_path / "resumed"
     shutil.copytree(alone_and_grouped[1], out)
     store = ResultsStore(out)
@@ -134,8 +136,12 @@ def test_seed_group_size_per_device() -> None:
 
 
 def test_seed_groups_split_by_config_and_fall_back_for_non_jax_plugins() -> None:
-    cells = [Cell("pointmaze", TASK, a, s, "smoke", o) for a in ("gcbc", "hiql") for o in ((), (("lr", "1"),))
-             for s in range(5)]
+    cells = [
+        Cell("pointmaze", TASK, a, s, "smoke", o)
+        for a in ("gcbc", "hiql")
+        for o in ((), (("lr", "1"),))
+        for s in range(5)
+    ]
     groups = seed_groups(cells, 2)
     assert [len(g) for g in groups] == [2, 2, 1] * 4
     assert all(len({(c.algo, c.overrides) for c in g}) == 1 for g in groups)
@@ -145,10 +151,25 @@ def test_seed_groups_split_by_config_and_fall_back_for_non_jax_plugins() -> None
 
 def test_grid_diverged_seed_fails_alone(tmp_path: Path, session_home: Path) -> None:
     out = tmp_path / "nan"
-    env = {"HARNESS_PLUGINS": "harness.algorithms:nan-seed=tests.nan_plugin:NAN_ONE_SEED",
-           "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
-    proc = harness("run", "--tasks", TASK, "--algos", "nan-seed", "--seed-list", "0,1,2", "--seed-group", "3",
-                   "--out", str(out), *SMOKE, env=env)
+    env = {
+        "HARNESS_PLUGINS": "harness.algorithms:nan-seed=tests.nan_plugin:NAN_ONE_SEED",
+        "PYTHONPATH": str(Path(__file__).resolve().parent.parent),
+    }
+    proc = harness(
+        "run",
+        "--tasks",
+        TASK,
+        "--algos",
+        "nan-seed",
+        "--seed-list",
+        "0,1,2",
+        "--seed-group",
+        "3",
+        "--out",
+        str(out),
+        *SMOKE,
+        env=env,
+    )
     assert proc.returncode == 1  # a cell failed
     assert "1 Ray tasks; seed groups of up to 3 (--seed-group)" in proc.stderr.splitlines()[0]
     assert json.loads((out / "manifest.json").read_text())["seed_group"] == 3
@@ -166,9 +187,13 @@ def test_gpu_check_prints_one_table_beside_table_9() -> None:
 
     rates = {"hiql": {1: 300.0, 10: 200.0, 50: 100.0}, "rdhrl": {1: 90.0, 10: 60.0, 50: 30.0}}
     lines = table(rates, GPU.groups).splitlines()
-    assert lines[0] == ("| algorithm | Table 9 (A40, 1 seed) | 1 seed | K=10 per seed | K=10 all seeds | K=50 per seed "
-                        "| K=50 all seeds |")
-    assert lines[2:] == ["| HIQL | 257 | 300.0 | 200.0 | 2000 | 100.0 | 5000 |",
-                         "| RD-HRL | 82 | 90.0 | 60.0 | 600 | 30.0 | 1500 |"]
+    assert lines[0] == (
+        "| algorithm | Table 9 (A40, 1 seed) | 1 seed | K=10 per seed | K=10 all seeds | K=50 per seed "
+        "| K=50 all seeds |"
+    )
+    assert lines[2:] == [
+        "| HIQL | 257 | 300.0 | 200.0 | 2000 | 100.0 | 5000 |",
+        "| RD-HRL | 82 | 90.0 | 60.0 | 600 | 30.0 | 1500 |",
+    ]
     script = Path(__file__).resolve().parent.parent / "benchmarks" / "gpu_check.sh"
     assert subprocess.run(["bash", "-n", str(script)]).returncode == 0  # the CPU path is run by hand (reports/)

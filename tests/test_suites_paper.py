@@ -66,8 +66,14 @@ def _collect_minari(env, dataset_id: str, episodes: int) -> minari.MinariDataset
         while not done:
             _, _, terminated, truncated, _ = collector.step(collector.action_space.sample())
             done = terminated or truncated
-    dataset = collector.create_dataset(dataset_id, algorithm_name="random", author="test", author_email="t@example.com",
-                                       code_permalink="none", description="test")
+    dataset = collector.create_dataset(
+        dataset_id,
+        algorithm_name="random",
+        author="test",
+        author_email="t@example.com",
+        code_permalink="none",
+        description="test",
+    )
     collector.close()
     return dataset
 
@@ -111,8 +117,14 @@ def _place_ant(env: A.AntMazeEvalEnv, xy: np.ndarray) -> None:
 
 
 def test_antmaze_tasks_env_ids_and_overrides() -> None:
-    assert A.D4RL_TASKS == ("antmaze-medium-diverse", "antmaze-medium-play", "antmaze-large-diverse",
-                             "antmaze-large-play", "antmaze-ultra-diverse", "antmaze-ultra-play")
+    assert A.D4RL_TASKS == (
+        "antmaze-medium-diverse",
+        "antmaze-medium-play",
+        "antmaze-large-diverse",
+        "antmaze-large-play",
+        "antmaze-ultra-diverse",
+        "antmaze-ultra-play",
+    )
     assert A.MINARI_IDS["antmaze-large-play"] == "D4RL/antmaze/large-play-v1"
     assert A.ENV_IDS["antmaze-medium-diverse"] == "AntMaze_Medium_Diverse_GR-v4"
     assert A.ENV_IDS["antmaze-large-play"] == "AntMaze_Large-v4"
@@ -184,7 +196,7 @@ def _write_ultra_hdf5(path: Path, rng: np.random.Generator, steps: int = 20) -> 
         f["observations"] = observations
         f["actions"] = rng.uniform(-1, 1, (n, 8)).astype(np.float32)
         f["rewards"] = np.zeros(n, np.float32)
-        f["terminals"] = (np.arange(n) % 7 == 3)  # goal-reached flags, not episode ends
+        f["terminals"] = np.arange(n) % 7 == 3  # goal-reached flags, not episode ends
         f["timeouts"] = np.zeros(n, bool)
         f["infos/goal"] = np.tile([52.3, 36.4], (n, 1)).astype(np.float32)
         f["infos/qpos"] = qpos.astype(np.float32)
@@ -204,8 +216,7 @@ def test_ultra_hdf5_loads_into_the_env_frame_and_lands_in_free_cells(homes: Path
     offset = np.array([-26.0, -18.0], np.float32)
     np.testing.assert_allclose(data.observations[:, :2], written["observations"][keep, :2] + offset, rtol=1e-6)
     np.testing.assert_array_equal(data.observations[:, 2:], written["observations"][keep, 2:])
-    np.testing.assert_allclose(data.next_observations[:, :2], written["observations"][keep + 1, :2] + offset,
-                               rtol=1e-6)
+    np.testing.assert_allclose(data.next_observations[:, :2], written["observations"][keep + 1, :2] + offset, rtol=1e-6)
     np.testing.assert_allclose(data.extras["infos/qpos"][:, :2], data.observations[:, :2])
     env = A.SUITE.make_env("antmaze-ultra-diverse")
     env_map = env.unwrapped.maze.maze_map
@@ -337,10 +348,14 @@ def test_kitchen_minari_data_collector_smoke_cell(homes: Path, kitchen_env: K.Ki
 def _calvin_episodes(rng: np.random.Generator) -> list[dict[str, np.ndarray]]:
     """HIQL's calvin.gz layout: a list of episodes {'obs' (T, 39), 'actions' (T, 7), 'dones' (T,)}; the
     last one is incomplete (fewer obs than dones) and is skipped, as HIQL's loader does."""
+
     def episode(t: int, dones: int | None = None) -> dict[str, np.ndarray]:
         n = dones or t
-        return {"obs": rng.normal(size=(t, 39)).astype(np.float32), "actions": rng.uniform(-1, 1, (t, 7)),
-                "dones": np.arange(n) == n - 1}
+        return {
+            "obs": rng.normal(size=(t, 39)).astype(np.float32),
+            "actions": rng.uniform(-1, 1, (t, 7)),
+            "dones": np.arange(n) == n - 1,
+        }
 
     return [episode(12), episode(9), episode(5, dones=6)]
 
@@ -394,8 +409,11 @@ def test_calvin_conversion_refuses_code_even_with_opt_in(homes: Path, monkeypatc
     with pytest.raises(DatasetError, match="corrupt"):
         C.convert_calvin_pickle(homes / "broken.gz", homes / "out.npz", allow_pickle=True)
     with pytest.raises(DatasetError, match="lacks the keys"):
-        C.convert_calvin_pickle(_write_calvin_gz(homes / "keys.gz", [{"observations": np.zeros((3, 21))}]),
-                                homes / "out.npz", allow_pickle=True)
+        C.convert_calvin_pickle(
+            _write_calvin_gz(homes / "keys.gz", [{"observations": np.zeros((3, 21))}]),
+            homes / "out.npz",
+            allow_pickle=True,
+        )
 
 
 class _FakeCalvin:
@@ -443,8 +461,14 @@ def test_ogbench_task_names_are_ogbench_envs() -> None:
     import ogbench  # noqa: F401  (registers the envs)
 
     assert len(O.SUITE.tasks) == 47 and len(set(O.SUITE.tasks)) == 47
-    for name in ("pointmaze-medium-navigate-v0", "antmaze-large-navigate-v0", "scene-play-v0",
-                 "antmaze-teleport-explore-v0", "puzzle-4x6-noisy-v0", "humanoidmaze-giant-stitch-v0"):
+    for name in (
+        "pointmaze-medium-navigate-v0",
+        "antmaze-large-navigate-v0",
+        "scene-play-v0",
+        "antmaze-teleport-explore-v0",
+        "puzzle-4x6-noisy-v0",
+        "humanoidmaze-giant-stitch-v0",
+    ):
         assert name in O.SUITE.tasks
     for task in O.SUITE.tasks:
         gym.spec(O.env_name(task))  # raises if OGBench registers no such env
@@ -488,27 +512,38 @@ def test_ogbench_npz_smoke_cell_goal_and_success(homes: Path) -> None:
 
 
 def _cli(args: list[str], homes: Path) -> tuple[int, str, float]:
-    env = {**os.environ, "HARNESS_HOME": str(homes / "home"), "MINARI_DATASETS_PATH": str(homes / "minari"),
-           "OGBENCH_DATA_DIR": str(homes / "ogbench"), "HF_HOME": str(homes / "hf"),
-           # whatever this machine's network, the fetch must behave as offline: an unreachable HTTPS proxy
-           "HTTPS_PROXY": "http://127.0.0.1:9", "https_proxy": "http://127.0.0.1:9"}
+    env = {
+        **os.environ,
+        "HARNESS_HOME": str(homes / "home"),
+        "MINARI_DATASETS_PATH": str(homes / "minari"),
+        "OGBENCH_DATA_DIR": str(homes / "ogbench"),
+        "HF_HOME": str(homes / "hf"),
+        # whatever this machine's network, the fetch must behave as offline: an unreachable HTTPS proxy
+        "HTTPS_PROXY": "http://127.0.0.1:9",
+        "https_proxy": "http://127.0.0.1:9",
+    }
     started = time.monotonic()
-    done = subprocess.run([sys.executable, "-m", "harness.cli", *args], capture_output=True, text=True, env=env,
-                          cwd=REPO, timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-m", "harness.cli", *args], capture_output=True, text=True, env=env, cwd=REPO, timeout=60
+    )
     return done.returncode, done.stderr, time.monotonic() - started
 
 
 @pytest.mark.parametrize(
     ("args", "needles"),
     [
-        (["data", "fetch", "antmaze-medium-diverse"],
-         ["cannot reach", "minari download D4RL/antmaze/medium-diverse-v1"]),
+        (
+            ["data", "fetch", "antmaze-medium-diverse"],
+            ["cannot reach", "minari download D4RL/antmaze/medium-diverse-v1"],
+        ),
         (["data", "fetch", "antmaze-ultra-play"], ["cannot reach", "multigoal_False_sparse.hdf5", "antmaze-ultra"]),
         (["data", "fetch", "kitchen-partial"], ["cannot reach", "D4RL/kitchen/partial-v2"]),
         (["data", "fetch", "antmaze-large-navigate-v0"], ["cannot reach", "antmaze-large-navigate-v0-val.npz"]),
         (["data", "info", "antmaze-medium-diverse", "--profile", "smoke"], ["not found", "MINARI_DATASETS_PATH"]),
-        (["data", "info", "antmaze-ultra-diverse", "--profile", "smoke"],
-         ["not found", "harness data fetch", "github.com/ZhengyaoJiang/d4rl/releases"]),
+        (
+            ["data", "info", "antmaze-ultra-diverse", "--profile", "smoke"],
+            ["not found", "harness data fetch", "github.com/ZhengyaoJiang/d4rl/releases"],
+        ),
         (["data", "info", "calvin", "--profile", "smoke"], ["not found", "calvin.gz", "--allow-pickle"]),
     ],
 )
@@ -544,8 +579,10 @@ def test_family_settings_reach_the_whole_family() -> None:
     for name in family:
         assert A.SUITE.algo_overrides("antmaze-ultra-play", name)["waysteps"] == 50, name
         stitch = POINT.algo_overrides("pointmaze-large-stitch", name)
-        assert stitch["high_p_randomgoal"] == 0.5 and POINT.algo_overrides("pointmaze-large-navigate", name)[
-            "high_p_randomgoal"] == 0.0
+        assert (
+            stitch["high_p_randomgoal"] == 0.5
+            and POINT.algo_overrides("pointmaze-large-navigate", name)["high_p_randomgoal"] == 0.0
+        )
         awr = in_family(name, "hierarchical-awr")
         assert (stitch.get("high_alpha") == 3.0) == awr == (name not in ("hgcbc", "rdhgcbc")), name
     assert POINT.algo_overrides("pointmaze-giant-stitch", "rdhrl-cu")["discount"] == 0.995

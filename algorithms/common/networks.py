@@ -44,7 +44,8 @@ class GoalRepresentation(nn.Module):
     @nn.compact
     def __call__(self, observations: jax.Array, goals: jax.Array) -> jax.Array:
         rep = MLP((*self.hidden_dims, self.rep_dim), layer_norm=self.layer_norm)(
-            jnp.concatenate([observations, goals], axis=-1))
+            jnp.concatenate([observations, goals], axis=-1)
+        )
         return length_normalize(rep)
 
 
@@ -67,8 +68,14 @@ class GoalValue(nn.Module):
     def setup(self) -> None:
         if self.rep_dim is not None:
             self.goal_rep = GoalRepresentation(self.hidden_dims, self.rep_dim, self.layer_norm)
-        heads = nn.vmap(MLP, variable_axes={"params": 0}, split_rngs={"params": True}, in_axes=None,
-                        out_axes=0, axis_size=self.ensemble)
+        heads = nn.vmap(
+            MLP,
+            variable_axes={"params": 0},
+            split_rngs={"params": True},
+            in_axes=None,
+            out_axes=0,
+            axis_size=self.ensemble,
+        )
         self.heads = heads((*self.hidden_dims, 1), layer_norm=self.layer_norm)
 
     def representation(self, observations: jax.Array, goals: jax.Array) -> jax.Array:
@@ -142,8 +149,15 @@ def apply_gradients(state: AgentState, grads: dict, lr: float, target_keys: Sequ
     return state.replace(params=params, target_params=target, opt_state=opt_state, step=state.step + 1)
 
 
-def new_state(params: dict, target_keys: Sequence[str], lr: float, config: object, obs_dim: int,
-              action_dim: int, constants: dict | None = None) -> AgentState:
+def new_state(
+    params: dict,
+    target_keys: Sequence[str],
+    lr: float,
+    config: object,
+    obs_dim: int,
+    action_dim: int,
+    constants: dict | None = None,
+) -> AgentState:
     return AgentState(
         params=params,
         target_params={k: jax.tree.map(jnp.copy, params[k]) for k in target_keys},  # own buffers

@@ -35,10 +35,7 @@ def within_cluster_sum_of_squares(features: np.ndarray, labels: np.ndarray, cent
     """Eq. (12): WCSS = sum_i sum_{s in C_i} ||s - mu_i||^2, accumulated in float64 over row chunks."""
     total = 0.0
     for lo in range(0, len(features), WCSS_CHUNK):
-        diff = (
-            np.asarray(features[lo : lo + WCSS_CHUNK], dtype=np.float64)
-            - centers[labels[lo : lo + WCSS_CHUNK]]
-        )
+        diff = np.asarray(features[lo : lo + WCSS_CHUNK], dtype=np.float64) - centers[labels[lo : lo + WCSS_CHUNK]]
         total += float(np.einsum("ij,ij->", diff, diff))
     return total
 
@@ -70,9 +67,7 @@ def cluster_states(
     model = _kmeans(n_clusters, seed, minibatch).fit(fit_rows)
     labels = model.predict(features).astype(np.int32)
     centers = np.asarray(model.cluster_centers_)
-    return Clustering(
-        labels=labels, centers=centers, wcss=within_cluster_sum_of_squares(features, labels, centers)
-    )
+    return Clustering(labels=labels, centers=centers, wcss=within_cluster_sum_of_squares(features, labels, centers))
 
 
 def future_diversity_index(labels: np.ndarray, episode_ends: np.ndarray, n_clusters: int) -> np.ndarray:
@@ -357,8 +352,17 @@ def plot_regions(
             cx, cy = members[:, :2].mean(axis=0)
             ax.annotate(str(r), (cx, cy), ha="center", va="center", fontsize=7, fontweight="bold")
     if representatives is not None:  # one real entry state per region (the categorical TI's g^TI)
-        ax.scatter(representatives[:, 0], representatives[:, 1], marker="*", s=120, c="red", edgecolors="black",
-                   linewidths=0.5, zorder=5, label="region representative")
+        ax.scatter(
+            representatives[:, 0],
+            representatives[:, 1],
+            marker="*",
+            s=120,
+            c="red",
+            edgecolors="black",
+            linewidths=0.5,
+            zorder=5,
+            label="region representative",
+        )
         ax.legend(loc="upper right", fontsize=7)
     ax.set_aspect("equal")
     ax.set_title(f"{int(region_mask.sum())} transition regions of {len(region_mask)} clusters")

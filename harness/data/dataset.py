@@ -109,8 +109,9 @@ class GoalDataset:
                     meta=dict(meta or {}),
                 )
         except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise DatasetError(f"cached dataset {path} is unreadable ({type(exc).__name__}: {exc}); delete it and "
-                               f"regenerate") from exc
+            raise DatasetError(
+                f"cached dataset {path} is unreadable ({type(exc).__name__}: {exc}); delete it and regenerate"
+            ) from exc
 
 
 def from_trajectory_arrays(

@@ -216,9 +216,7 @@ def _select(tree: Mapping[str, Any], key: str) -> np.ndarray:
             raise DatasetError(f"has no observation key {key!r}; available: {_key_paths(tree)}")
         node = node[part]
     if isinstance(node, Mapping):
-        raise DatasetError(
-            f"observation key {key!r} is a dict; name its leaves: {_key_paths(node, key + '/')}"
-        )
+        raise DatasetError(f"observation key {key!r} is a dict; name its leaves: {_key_paths(node, key + '/')}")
     return np.asarray(node)
 
 
@@ -230,9 +228,7 @@ def flatten_observations(observations: Any, observation_keys: Sequence[str] | No
     """
     if observation_keys is None:
         if isinstance(observations, Mapping):
-            raise DatasetError(
-                f"has dict observations; pass observation_keys from {_key_paths(observations)}"
-            )
+            raise DatasetError(f"has dict observations; pass observation_keys from {_key_paths(observations)}")
         return np.asarray(observations)
     if not isinstance(observations, Mapping):
         raise DatasetError("has array observations, not dicts; pass observation_keys=None")
@@ -343,6 +339,4 @@ def load_d4rl_hdf5(
             return _from_transitions(
                 observations, rows["actions"], rows["next_observations"], ends, goal_dims, extras, meta
             )
-        return from_trajectory_arrays(
-            observations, rows["actions"], ends, _as_goal_dims(goal_dims), extras, meta
-        )
+        return from_trajectory_arrays(observations, rows["actions"], ends, _as_goal_dims(goal_dims), extras, meta)

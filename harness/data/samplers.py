@@ -70,7 +70,13 @@ def future_uniform(key: jax.Array, idx: jax.Array, end: jax.Array) -> jax.Array:
 
 
 def mixed_goals(
-    key: jax.Array, idx: jax.Array, tables: Tables, p_cur: float, p_traj: float, p_random: float, geom: bool,
+    key: jax.Array,
+    idx: jax.Array,
+    tables: Tables,
+    p_cur: float,
+    p_traj: float,
+    p_random: float,
+    geom: bool,
     discount: float,
 ) -> jax.Array:
     """Goal indices: current state w.p. p_cur, a future state of the same trajectory w.p. p_traj
@@ -97,8 +103,16 @@ def sample_indices(key: jax.Array, tables: Tables, batch_size: int) -> jax.Array
 
 def value_batch(key: jax.Array, idx: jax.Array, tables: Tables, cfg: GoalSampling) -> dict[str, jax.Array]:
     """s, a, s', value goals, rewards, masks (GC-IQL / HIQL value learning, Eq. 11)."""
-    goal_idx = mixed_goals(key, idx, tables, cfg.value_p_curgoal, cfg.value_p_trajgoal, cfg.value_p_randomgoal,
-                           cfg.value_geom_sample, cfg.discount)
+    goal_idx = mixed_goals(
+        key,
+        idx,
+        tables,
+        cfg.value_p_curgoal,
+        cfg.value_p_trajgoal,
+        cfg.value_p_randomgoal,
+        cfg.value_geom_sample,
+        cfg.discount,
+    )
     rewards, masks = goal_rewards(idx, goal_idx, cfg.negative_reward)
     return {
         "observations": tables["observations"][idx],
@@ -113,8 +127,7 @@ def value_batch(key: jax.Array, idx: jax.Array, tables: Tables, cfg: GoalSamplin
 def actor_goals(key: jax.Array, idx: jax.Array, tables: Tables, cfg: GoalSampling) -> jax.Array:
     """Flat actor goals (GCBC / GC-IQL): by default a uniform future state of the same trajectory."""
     p_traj, p_rand = cfg.actor_p_trajgoal, cfg.actor_p_randomgoal
-    goal_idx = mixed_goals(key, idx, tables, 1.0 - p_traj - p_rand, p_traj, p_rand, cfg.actor_geom_sample,
-                           cfg.discount)
+    goal_idx = mixed_goals(key, idx, tables, 1.0 - p_traj - p_rand, p_traj, p_rand, cfg.actor_geom_sample, cfg.discount)
     return tables["observations"][goal_idx]
 
 
@@ -124,8 +137,9 @@ def hierarchical_targets(key: jax.Array, idx: jax.Array, tables: Tables, cfg: Go
     k_goal, k_rand, k_pick = jax.random.split(key, 3)
     end = tables["end_index"][idx]
     low_goal = jnp.minimum(idx + cfg.waysteps, end)
-    traj_goal = (future_geometric(k_goal, idx, end, cfg.discount) if cfg.actor_geom_sample
-                 else future_uniform(k_goal, idx, end))
+    traj_goal = (
+        future_geometric(k_goal, idx, end, cfg.discount) if cfg.actor_geom_sample else future_uniform(k_goal, idx, end)
+    )
     rand_goal = jax.random.randint(k_rand, idx.shape, 0, dataset_size(tables))
     pick_random = jax.random.uniform(k_pick, idx.shape) < cfg.high_p_randomgoal
     high_goal = jnp.where(pick_random, rand_goal, traj_goal)

@@ -31,8 +31,15 @@ def draw_maze_walls(ax: object, maze_map: object, unit: float = 4.0, offset: flo
     from matplotlib.patches import Rectangle
 
     for i, j in zip(*np.nonzero(np.asarray(maze_map) == 1)):
-        ax.add_patch(Rectangle((j * unit - offset - unit / 2, i * unit - offset - unit / 2), unit, unit,
-                               facecolor="0.6", edgecolor="none"))
+        ax.add_patch(
+            Rectangle(
+                (j * unit - offset - unit / 2, i * unit - offset - unit / 2),
+                unit,
+                unit,
+                facecolor="0.6",
+                edgecolor="none",
+            )
+        )
 
 
 def in_wall(xy: np.ndarray, maze_map: object, unit: float = 4.0, offset: float = 4.0) -> np.ndarray:
@@ -54,15 +61,16 @@ def plot_dataset(dataset: GoalDataset, out: Path, max_episodes: int = 200, seed:
     fig = Figure(figsize=(7, 6))
     ax = fig.add_subplot()
     if dataset.meta.get("maze_map") is not None:
-        draw_maze_walls(ax, dataset.meta["maze_map"], dataset.meta.get("maze_unit", 4.0),
-                        dataset.meta.get("maze_offset", 4.0))
+        draw_maze_walls(
+            ax, dataset.meta["maze_map"], dataset.meta.get("maze_unit", 4.0), dataset.meta.get("maze_offset", 4.0)
+        )
     xy = dataset.goals(dataset.observations)[:, :2]
     starts = dataset.start_index
     ends = np.flatnonzero(dataset.episode_ends)
     chosen = np.random.default_rng(seed).permutation(len(ends))[:max_episodes]
     colors = matplotlib.colormaps["viridis"](np.linspace(0, 1, len(chosen)))
     for color, e in zip(colors, chosen):
-        seg = xy[starts[ends[e]]: ends[e] + 1]
+        seg = xy[starts[ends[e]] : ends[e] + 1]
         ax.plot(seg[:, 0], seg[:, 1], lw=0.6, alpha=0.7, color=color)
     ax.set_aspect("equal")
     ax.set_title(f"{dataset.meta.get('task', '')}: {len(chosen)} of {len(ends)} episodes")

@@ -67,8 +67,9 @@ def check_metrics(rows: pd.DataFrame, metrics: Sequence[str]) -> None:
         raise HarnessError(f"no training metric {', '.join(missing)} in these rows; logged: {', '.join(known)}")
 
 
-def metrics_grid(rows: pd.DataFrame, algos: Sequence[str], metrics: Sequence[str],
-                 names: Mapping[str, str] = DISPLAY_NAMES) -> tuple[str, list[str], list[list[str]]]:
+def metrics_grid(
+    rows: pd.DataFrame, algos: Sequence[str], metrics: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES
+) -> tuple[str, list[str], list[list[str]]]:
     """(caption, header, body) of the training metrics logged with each cell's final evaluation
     (the mean over the last chunk of updates): mean ± std over seeds per (task, column)."""
     check_metrics(rows, metrics)
@@ -83,8 +84,7 @@ def metrics_grid(rows: pd.DataFrame, algos: Sequence[str], metrics: Sequence[str
             spread = values.std(ddof=1) if len(values) > 1 else 0.0
             cells.append("–" if values.empty else f"{values.mean():.3g} ± {spread:.2g}")
         body.append([task, display_label(column_key(algo, overrides), names), str(len(group)), *cells])
-    caption = ("Training metrics at the final evaluation (mean of the last chunk of updates), mean ± std over "
-               "seeds.")
+    caption = "Training metrics at the final evaluation (mean of the last chunk of updates), mean ± std over seeds."
     return caption, ["task", "algorithm", "seeds", *metrics], body
 
 
@@ -138,9 +138,7 @@ def render_report(
     keys = _measured(_task_rows(table)["mean"].columns)
     clean = drop_failed(selected, failures)
     want_stats = stats and fmt != "csv"
-    grids, intervals = (
-        _stats_grids(clean, keys, chosen.comparison, names, reps) if want_stats else ([], None)
-    )
+    grids, intervals = _stats_grids(clean, keys, chosen.comparison, names, reps) if want_stats else ([], None)
     if metrics and fmt != "csv":
         grids = [*grids, metrics_grid(rows, algos, metrics, names)]
     written: list[Path] = []
@@ -148,8 +146,9 @@ def render_report(
         shown = rows[rows["algo"].isin(algos)]
         written += plot_learning_curves(shown, plots_dir, names)
         for m in metrics:
-            written += plot_learning_curves(shown.dropna(subset=[f"metric/{m}"]), plots_dir, names,
-                                            value=f"metric/{m}", filename=f"curve_{m}")
+            written += plot_learning_curves(
+                shown.dropna(subset=[f"metric/{m}"]), plots_dir, names, value=f"metric/{m}", filename=f"curve_{m}"
+            )
         written += plot_per_task_bars(table, plots_dir, names)
         written += plot_aggregate(intervals, plots_dir, names) if intervals is not None else []
         if chosen.algos is None:
@@ -174,4 +173,3 @@ def render_report(
     parts += [style.comment("Plots: " + ", ".join(map(str, written))) + "\n"] if written else []
     parts += [style.comment(line) + "\n" for line in provenance(dirs)]
     return "\n".join(parts)
-

@@ -83,9 +83,7 @@ def _with_keys(frame: pd.DataFrame) -> pd.DataFrame:
 def _ordered_keys(frame: pd.DataFrame, algos: Sequence[str] | None) -> list[str]:
     rank = {a: i for i, a in enumerate(algos or ())}
     pairs = frame[["algo", "overrides"]].drop_duplicates().itertuples(index=False)
-    ordered = sorted(
-        pairs, key=lambda p: (rank.get(p.algo, len(rank)), p.algo, _overrides_order(p.overrides))
-    )
+    ordered = sorted(pairs, key=lambda p: (rank.get(p.algo, len(rank)), p.algo, _overrides_order(p.overrides)))
     return [column_key(p.algo, p.overrides) for p in ordered]
 
 

@@ -44,7 +44,10 @@ def _grid(n: int, width: float = 4.5, height: float = 3.5) -> tuple[Figure, list
 
 
 def plot_learning_curves(
-    rows: pd.DataFrame, out_dir: Path | str, names: Mapping[str, str] = DISPLAY_NAMES, value: str = "score",
+    rows: pd.DataFrame,
+    out_dir: Path | str,
+    names: Mapping[str, str] = DISPLAY_NAMES,
+    value: str = "score",
     filename: str = "learning_curves",
 ) -> list[Path]:
     """`value` (the score, or a logged training metric "metric/NAME") vs training step, one panel per task,
@@ -132,10 +135,7 @@ def plot_sweep(
     ax = fig.subplots()
     for task, sub in mine.groupby("task"):
         stats = sub.groupby("value")["score"].agg(["mean", "std"])
-        ax.errorbar(
-            stats.index, stats["mean"], yerr=stats["std"].fillna(0.0), marker="o", capsize=3, label=task
-        )
+        ax.errorbar(stats.index, stats["mean"], yerr=stats["std"].fillna(0.0), marker="o", capsize=3, label=task)
     ax.set(xlabel=key, ylabel="score", title=names.get(algo, algo))
     ax.legend(fontsize="small")
     return _save(fig, out_dir, f"sweep_{algo}_{key}")
-

@@ -22,9 +22,14 @@ def provenance(dirs: Sequence[Path]) -> list[str]:
 
 
 def _provenance_line(d: Path, m: dict[str, Any], resumed: bool) -> str:
-    versions = ", ".join(f"{k} {v}" for k, v in m.get("versions", {}).items()
-                         if k in ("rdhrl-harness", "jax", "flax", "mujoco", "ogbench", "ray"))
+    versions = ", ".join(
+        f"{k} {v}"
+        for k, v in m.get("versions", {}).items()
+        if k in ("rdhrl-harness", "jax", "flax", "mujoco", "ogbench", "ray")
+    )
     machine = m.get("machine", {})
-    return (f"{'Resumed' if resumed else 'Run'} {d}: `{m.get('command', '?')}` at git "
-            f"{m.get('git_revision', '?')}, started {m.get('started', '?')}; {versions}; "
-            f"{machine.get('platform', '?')}, {machine.get('cpus', '?')} CPUs.")
+    return (
+        f"{'Resumed' if resumed else 'Run'} {d}: `{m.get('command', '?')}` at git "
+        f"{m.get('git_revision', '?')}, started {m.get('started', '?')}; {versions}; "
+        f"{machine.get('platform', '?')}, {machine.get('cpus', '?')} CPUs."
+    )

@@ -91,4 +91,3 @@ def reference_caption(preset: str, table: pd.DataFrame) -> str:
         f"Published columns: {paper.title} ({tables}), mean ± std as printed; they are not bolded and do not "
         "count in the task's maximum."
     )
-

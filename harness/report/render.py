@@ -114,9 +114,7 @@ def _table_cells(
                 int(cell["n_failed"]),
                 int(cell["n_unfinished"]),
             )
-            line.append(
-                text if note is None else f"{text} {style.mark(notes.setdefault(note, len(notes) + 1))}"
-            )
+            line.append(text if note is None else f"{text} {style.mark(notes.setdefault(note, len(notes) + 1))}")
         body.append(line)
     return header, body, [f"{style.mark(k)}: {note}" for note, k in notes.items()]
 
@@ -150,17 +148,13 @@ def _latex_grid(header: list[str], body: list[list[str]], caption: str, footnote
     return "\n".join([*lines, "\\end{table}"]) + "\n"
 
 
-def to_markdown(
-    table: pd.DataFrame, caption: str, names: Mapping[str, str] = DISPLAY_NAMES, decimals: int = 1
-) -> str:
+def to_markdown(table: pd.DataFrame, caption: str, names: Mapping[str, str] = DISPLAY_NAMES, decimals: int = 1) -> str:
     """GitHub-flavoured Markdown: the caption line, the table ("86.8 ± 4.6", bold **...**), † footnotes."""
     header, body, footnotes = _table_cells(table, _MARKDOWN, names, decimals)
     return _markdown_grid(header, body, caption, footnotes)
 
 
-def to_latex(
-    table: pd.DataFrame, caption: str, names: Mapping[str, str] = DISPLAY_NAMES, decimals: int = 1
-) -> str:
+def to_latex(table: pd.DataFrame, caption: str, names: Mapping[str, str] = DISPLAY_NAMES, decimals: int = 1) -> str:
     """A booktabs table environment: cells "$86.8 \\pm 4.6$", bold "$\\mathbf{...}$", names escaped."""
     header, body, footnotes = _table_cells(table, _LATEX, names, decimals)
     return _latex_grid(header, body, _latex_escape(caption), footnotes)
@@ -183,4 +177,3 @@ def report_caption(scores: pd.DataFrame, mode: str, n_seeds: int) -> str:
         "best measured mean; † marks cells with failed, missing or unfinished seeds (see notes). "
         f"Profile: {', '.join(profiles)}{mixed}. Run dirs: {', '.join(sorted(scores['run_dir'].unique()))}."
     )
-

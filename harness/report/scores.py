@@ -23,9 +23,7 @@ def final_scores(rows: pd.DataFrame, mode: str = "final") -> pd.DataFrame:
     _check(mode, MODES, "mode")
     rows = rows.assign(final=rows["final"].astype(bool))
     rows = rows.assign(finished=rows.groupby(CELL)["final"].transform("any").astype(bool))
-    by, ascending = (
-        (["final", "step"], [True, True]) if mode == "final" else (["score", "step"], [True, False])
-    )
+    by, ascending = (["final", "step"], [True, True]) if mode == "final" else (["score", "step"], [True, False])
     picked = rows.sort_values(by, ascending=ascending, kind="stable").groupby(CELL).tail(1)
     columns = [*CELL, "score", "step", "finished", "suite", "profile", "run_dir"]
     return picked[columns].sort_values(CELL).reset_index(drop=True)
@@ -55,6 +53,7 @@ def drop_failed(scores: pd.DataFrame, failures: pd.DataFrame | None) -> pd.DataF
     """`scores` without the failed seeds (their partial evaluations never count)."""
     return _anti_join(scores, failed_seeds(scores, failures))
 
+
 def summary_table(
     scores: pd.DataFrame,
     rows_axis: str = "task",
@@ -72,9 +71,7 @@ def summary_table(
     failures; n_failed / n_unfinished as in the module docstring.
     """
     if {rows_axis, cols_axis} != set(AXES):
-        raise HarnessError(
-            f"rows and columns must be 'task' and 'algo' (one each), not {rows_axis!r}/{cols_axis!r}"
-        )
+        raise HarnessError(f"rows and columns must be 'task' and 'algo' (one each), not {rows_axis!r}/{cols_axis!r}")
     failed = failed_seeds(scores, failures)
     used = _anti_join(scores, failed)
     if algos is not None:
@@ -99,9 +96,7 @@ def summary_table(
     counts = ["n", "n_failed", "n_unfinished"]
     cells[counts] = cells[counts].fillna(0).astype(int)
     cells["n_expected"] = expected
-    wide = cells.unstack("algo").reindex(
-        columns=pd.MultiIndex.from_product([STATS, keys], names=["stat", "algo"])
-    )
+    wide = cells.unstack("algo").reindex(columns=pd.MultiIndex.from_product([STATS, keys], names=["stat", "algo"]))
     wide.index.name = "task"
     return _transpose(wide) if rows_axis == "algo" else wide
 
@@ -137,4 +132,3 @@ def _bold_cells(table: pd.DataFrame) -> pd.DataFrame:
     means = _task_rows(table)["mean"].astype(float)
     mask = bold_mask(means[_measured(means.columns)]).reindex(columns=means.columns, fill_value=False)
     return mask if table.index.name == "task" else mask.T
-

@@ -50,9 +50,7 @@ def score_matrices(scores: pd.DataFrame, keys: Sequence[str]) -> tuple[dict[str,
     return matrices, tasks
 
 
-def aggregate_intervals(
-    scores: pd.DataFrame, algos: Sequence[str], reps: int = 2000, seed: int = 0
-) -> pd.DataFrame:
+def aggregate_intervals(scores: pd.DataFrame, algos: Sequence[str], reps: int = 2000, seed: int = 0) -> pd.DataFrame:
     """IQM and mean over all runs and tasks, with rliable's stratified-bootstrap 95% percentile CIs.
 
     `algos` are column keys (an algorithm, or "algo[overrides]"). One line per (algo, metric): estimate,
@@ -228,4 +226,3 @@ def _stats_grids(
         poi = probability_of_improvement(clean, x, [k for k in keys if k != x], reps=reps)
         grids += [_improvement_grid(poi, names), _paired_grid(paired_comparison(clean, x, y), names)]
     return grids, intervals
-

@@ -29,8 +29,10 @@ class TorchGCBCConfig:
 def init(key: Any, spec: Spec, config: TorchGCBCConfig) -> dict[str, Any]:
     torch.manual_seed(int(np.asarray(key).sum()) % (2**31))
     model = nn.Sequential(
-        nn.Linear(2 * spec.obs_dim, config.hidden), nn.GELU(),
-        nn.Linear(config.hidden, config.hidden), nn.GELU(),
+        nn.Linear(2 * spec.obs_dim, config.hidden),
+        nn.GELU(),
+        nn.Linear(config.hidden, config.hidden),
+        nn.GELU(),
         nn.Linear(config.hidden, spec.action_dim),
     )
     return {"model": model, "opt": torch.optim.Adam(model.parameters(), lr=config.lr)}
@@ -57,8 +59,11 @@ def sample(key: Any, tables: Any, config: TorchGCBCConfig) -> dict[str, Any]:
 
     k_idx, k_goal = jax.random.split(key)
     idx = sample_indices(k_idx, tables, config.batch_size)
-    return {"observations": tables["observations"][idx], "actions": tables["actions"][idx],
-            "actor_goals": actor_goals(k_goal, idx, tables, GoalSampling())}
+    return {
+        "observations": tables["observations"][idx],
+        "actions": tables["actions"][idx],
+        "actor_goals": actor_goals(k_goal, idx, tables, GoalSampling()),
+    }
 
 
 TORCH_GCBC = Algorithm(
@@ -69,5 +74,9 @@ TORCH_GCBC = Algorithm(
         "cpu": TorchGCBCConfig(),
         "smoke": dataclasses.replace(TorchGCBCConfig(), batch_size=64, hidden=32),
     },
-    init=init, update=update, act=act, sample=sample, jax=False,
+    init=init,
+    update=update,
+    act=act,
+    sample=sample,
+    jax=False,
 )
