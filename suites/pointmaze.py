@@ -56,19 +56,6 @@ def parse_task(task: str) -> tuple[str, str]:
     return MAZES_DATA.parse(task)
 
 
-def generate_arrays(
-    task: str,
-    profile: str,
-    seed: int = 0,
-    workers: int | None = None,
-    noise: float | None = None,
-    size: tuple[int, int] | None = None,
-    progress: bool = True,
-) -> dict[str, np.ndarray]:
-    """OGBench-format arrays of `task` (locomaze.generate_arrays): deterministic per episode."""
-    return MAZES_DATA.arrays(task, profile, seed, workers, noise, size, progress)
-
-
 # ---------------------------------------------------------------- the suite
 
 

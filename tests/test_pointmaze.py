@@ -7,7 +7,7 @@ import pytest
 
 from suites import locomaze, pointmaze
 from suites.maze_oracle import MazeOracle, bfs_distances, vertex_cells
-from suites.pointmaze import SUITE, generate_arrays
+from suites.pointmaze import MAZES_DATA, SUITE
 
 
 def make_maze(maze: str):  # noqa: ANN201
@@ -20,7 +20,7 @@ def _cells(env, xy: np.ndarray) -> np.ndarray:  # noqa: ANN001
 
 @pytest.mark.parametrize("task", ["pointmaze-medium-navigate", "pointmaze-ultra-stitch", "pointmaze-large-stitch"])
 def test_trajectories_never_enter_walls(task: str) -> None:
-    arrays = generate_arrays(task, "smoke", workers=1, progress=False, size=(10, 120))
+    arrays = MAZES_DATA.arrays(task, "smoke", workers=1, progress=False, size=(10, 120))
     maze, _ = pointmaze.parse_task(task)
     env = make_maze(maze)
     cells = _cells(env, arrays["observations"])
@@ -29,7 +29,7 @@ def test_trajectories_never_enter_walls(task: str) -> None:
 
 def test_noise_free_oracle_reaches_stitch_goals() -> None:
     """With noise 0 every stitch episode ends in a cell 4 BFS steps from where it started."""
-    arrays = generate_arrays("pointmaze-medium-stitch", "smoke", workers=1, progress=False, size=(40, 201), noise=0.0)
+    arrays = MAZES_DATA.arrays("pointmaze-medium-stitch", "smoke", workers=1, progress=False, size=(40, 201), noise=0.0)
     env = make_maze("medium")
     oracle = MazeOracle(env.maze_map)
     obs = arrays["observations"].reshape(40, 201, 2)
@@ -39,16 +39,18 @@ def test_noise_free_oracle_reaches_stitch_goals() -> None:
 
 def test_noise_free_navigate_keeps_reaching_goals() -> None:
     """Navigate episodes walk to successive vertex cells: with noise 0 they visit many cells."""
-    arrays = generate_arrays("pointmaze-medium-navigate", "smoke", workers=1, progress=False, size=(3, 1001), noise=0.0)
+    arrays = MAZES_DATA.arrays(
+        "pointmaze-medium-navigate", "smoke", workers=1, progress=False, size=(3, 1001), noise=0.0
+    )
     env = make_maze("medium")
     visited = {tuple(c) for c in _cells(env, arrays["observations"])}
     assert len(visited) >= 0.5 * len(MazeOracle(env.maze_map).cells)
 
 
 def test_generation_is_deterministic_and_worker_independent() -> None:
-    a = generate_arrays("pointmaze-medium-stitch", "smoke", workers=1, progress=False, size=(6, 30))
-    b = generate_arrays("pointmaze-medium-stitch", "smoke", workers=2, progress=False, size=(6, 30))
-    c = generate_arrays("pointmaze-medium-stitch", "smoke", seed=1, workers=1, progress=False, size=(6, 30))
+    a = MAZES_DATA.arrays("pointmaze-medium-stitch", "smoke", workers=1, progress=False, size=(6, 30))
+    b = MAZES_DATA.arrays("pointmaze-medium-stitch", "smoke", workers=2, progress=False, size=(6, 30))
+    c = MAZES_DATA.arrays("pointmaze-medium-stitch", "smoke", seed=1, workers=1, progress=False, size=(6, 30))
     for key in a:
         np.testing.assert_array_equal(a[key], b[key])
     assert not np.array_equal(a["observations"], c["observations"])
