@@ -342,7 +342,9 @@ def load_expert(path: Path | None = None) -> tuple[dict[str, Any], dict[str, Any
     """(actor params, card) of the shipped expert (or of `path`)."""
     path = path or shipped_path()
     if not path.is_file():
-        raise HarnessError(f"no ant expert at {path}; run `harness data expert ant` to train one (~45 min on 2 cores)")
+        raise HarnessError(
+            f"no ant expert at {path}; run `harness data expert ant` to train one (its cost: reports/antmaze-expert.md)"
+        )
     with np.load(path) as z:
         params = unflatten_dict({k: jnp.asarray(z[k]) for k in z.files}, sep="/")
     card = json.loads(path.with_suffix(".json").read_text()) if path.with_suffix(".json").is_file() else {}

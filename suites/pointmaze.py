@@ -69,8 +69,8 @@ class PointMazeSuite:
     def profiles(self) -> dict[str, Profile]:
         return {
             "paper": Profile("paper", train_steps=1_000_000, eval_every=100_000, eval_episodes=10),
-            # cpu: one HIQL cell on medium-navigate (2x256 nets, batch 128) trains and evaluates in
-            # about 3 minutes on 2 cores and reaches ~55-60% (OGBench: 79% at 1M steps, 3x512, batch 1024).
+            # cpu: 2x256 nets, batch 128 (the algorithms' cpu configs); its cost per cell and scores against
+            # OGBench's 1M-update numbers are measured in reports/ (pointmaze-medium-cpu.md, rdhrl-diagnosis.md).
             "cpu": Profile("cpu", train_steps=18_000, eval_every=9_000, eval_episodes=10),
             "smoke": Profile("smoke", train_steps=200, eval_every=100, eval_episodes=2),
         }
