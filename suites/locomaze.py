@@ -129,11 +129,20 @@ def _episode_seed(task: str, seed: int, episode: int) -> int:
     return int.from_bytes(f"{task}|{seed}|{episode}".encode(), "little") % (2**32 - 1)
 
 
-def oracle_direction(env: Any, oracle: MazeOracle) -> np.ndarray:
-    """Unit vector from the agent's xy to the centre of the next cell on a shortest path to the goal."""
+def oracle_direction(env: Any, oracle: MazeOracle, final_goal: bool = False) -> np.ndarray:
+    """Unit vector from the agent's xy to the centre of the next cell on a shortest path to the goal
+    (OGBench's oracle: in the goal's own cell, that cell's centre). `final_goal`: in the goal's cell,
+    towards the goal itself (OGBench's goals lie up to 1 from their cell's centre, twice the ant's
+    success radius, so the data oracle alone need not end within it)."""
     xy = env.get_xy()
     goal_ij = env.xy_to_ij(env.cur_goal_xy)
-    sub_xy = np.asarray(env.ij_to_xy(oracle.next_cell(env.xy_to_ij(xy), goal_ij)))
+    here = env.xy_to_ij(xy)
+    target = (
+        env.cur_goal_xy
+        if final_goal and tuple(here) == tuple(goal_ij)
+        else env.ij_to_xy(oracle.next_cell(here, goal_ij))
+    )
+    sub_xy = np.asarray(target)
     direction = sub_xy - xy
     return direction / (np.linalg.norm(direction) + 1e-6)
 
@@ -382,7 +391,8 @@ class GeneratedMazes:
 
 def oracle_success_rate(loco: str, maze: str, act: Controller, episodes_per_task: int = 10, seed: int = 0) -> float:
     """Share of noiseless oracle-driven episodes (OGBench's 5 evaluation tasks) that reach their goal:
-    the quality gate of a data-collection controller."""
+    the quality gate of a data-collection controller. The oracle leads to the goal itself in its last
+    cell (`oracle_direction(final_goal=True)`), so a failure is the controller's (a fall, a wall)."""
     env = LocoMazeEvalEnv(loco, maze)
     oracle = MazeOracle(env.env.maze_map)
     successes = []
@@ -391,7 +401,7 @@ def oracle_success_rate(loco: str, maze: str, act: Controller, episodes_per_task
             ob, _ = env.reset(task, seed + 1000 * task.options["task_id"] + episode)
             success = 0.0
             for _ in range(env.max_episode_steps):
-                ob, success, done = env.step(act(ob, oracle_direction(env.env, oracle)))
+                ob, success, done = env.step(act(ob, oracle_direction(env.env, oracle, final_goal=True)))
                 if done:
                     break
             successes.append(success)
