@@ -30,7 +30,7 @@ from algorithms.common.networks import (
     length_normalize,
     new_state,
 )
-from harness.data.samplers import GoalSampling, Tables, hiql_batch
+from harness.data.samplers import GoalSampling, Tables, hierarchical_batch
 from harness.plugin import Algorithm, Spec
 
 
@@ -227,7 +227,7 @@ def act(
 
 
 def sample(key: jax.Array, tables: Tables, config: HierarchicalConfig) -> dict:
-    return hiql_batch(key, tables, config.batch_size, config.sampling())
+    return hierarchical_batch(key, tables, config.batch_size, config.sampling())
 
 
 HIQL = Algorithm(

@@ -98,7 +98,7 @@ from algorithms.common.transition_regions import (
     transition_region_mask,
 )
 from harness.data.dataset import GoalDataset
-from harness.data.samplers import Tables, hiql_batch, mixed_goals
+from harness.data.samplers import Tables, hierarchical_batch, mixed_goals
 from harness.errors import HarnessError
 from harness.plugin import Algorithm, Prepared, Spec
 
@@ -445,7 +445,7 @@ def ti_batch(batch: dict[str, jax.Array], tables: Tables, cfg: RDHRLConfig) -> d
 
 def sample(key: jax.Array, tables: Tables, config: RDHRLConfig) -> dict:
     k_hiql, k_te = jax.random.split(key)
-    batch = hiql_batch(k_hiql, tables, config.batch_size, config.sampling())
+    batch = hierarchical_batch(k_hiql, tables, config.batch_size, config.sampling())
     batch.update(te_batch(k_te, tables, config))
     if config.use_ti:
         batch.update(ti_batch(batch, tables, config))

@@ -89,6 +89,17 @@ def cmd_data(args: argparse.Namespace) -> int:
     return 0
 
 
+def _only_reporting_algorithm() -> str:
+    """The algorithm whose `report_prepared` `data regions` draws when --algo is not given: the first
+    registered one with the hook (the algorithms of one family share a prepare)."""
+    from harness.registry import algorithms
+
+    having = [name for name, algo in algorithms().items() if algo.report_prepared is not None]
+    if not having:
+        raise HarnessError("no registered algorithm has a report_prepared hook for `data regions`")
+    return having[0]
+
+
 def regions_report(args: argparse.Namespace, suite: object, dataset: object) -> str:
     """The algorithm's own figure of its `prepare` output, with the config training would use."""
     from harness.cell import prepare, resolve_config
@@ -96,9 +107,10 @@ def regions_report(args: argparse.Namespace, suite: object, dataset: object) -> 
     from harness.registry import get_algorithm
     from harness.results import Cell
 
-    algo = get_algorithm(args.algo)
+    name = args.algo or _only_reporting_algorithm()
+    algo = get_algorithm(name)
     if algo.report_prepared is None:
-        raise HarnessError(f"algorithm {args.algo!r} has nothing to show for `data regions` (no report_prepared hook)")
+        raise HarnessError(f"algorithm {name!r} has nothing to show for `data regions` (no report_prepared hook)")
     overrides = dict(item.split("=", 1) for item in args.set or [] if "=" in item)
     if len(overrides) != len(args.set or []):
         raise HarnessError("--set takes FIELD=VALUE (e.g. --set n_clusters=30)")
@@ -106,9 +118,7 @@ def regions_report(args: argparse.Namespace, suite: object, dataset: object) -> 
         overrides["n_clusters"] = "none" if args.n_clusters == "auto" else args.n_clusters
     if args.min_future_clusters is not None:
         overrides["min_future_clusters"] = args.min_future_clusters
-    config = apply_overrides(
-        resolve_config(Cell(suite.name, args.task, args.algo, 0, args.profile)), overrides, owner=args.algo
-    )
+    config = apply_overrides(resolve_config(Cell(suite.name, args.task, name, 0, args.profile)), overrides, owner=name)
     return algo.report_prepared(dataset, prepare(algo, dataset, config), config, Path(args.out))
 
 
@@ -216,7 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
         if action in ("plot", "regions"):
             d.add_argument("--out", required=True, help="output PNG")
         if action == "regions":
-            d.add_argument("--algo", default="rdhrl", help="whose prepare to run and draw (default rdhrl)")
+            d.add_argument(
+                "--algo", help="whose prepare to run and draw (default: the first with a report_prepared hook)"
+            )
             d.add_argument("--set", action="append", help="FIELD=VALUE config override (as `run --set`)")
             d.add_argument("--n-clusters", help="shorthand for --set n_clusters=N ('auto': Appendix C WCSS rule)")
             d.add_argument("--min-future-clusters", type=int, help="shorthand for --set min_future_clusters=K")

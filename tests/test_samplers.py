@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from harness.data.dataset import from_trajectory_arrays
-from harness.data.samplers import GoalSampling, device_tables, hiql_batch, mixed_goals, value_batch
+from harness.data.samplers import GoalSampling, device_tables, hierarchical_batch, mixed_goals, value_batch
 
 
 def _dataset(num_episodes: int, length: int):  # noqa: ANN202
@@ -30,7 +30,7 @@ def _origin(batch_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def test_value_goal_mixture_fractions_and_rewards(tables) -> None:  # noqa: ANN001
     cfg = GoalSampling()
-    batch = jax.jit(lambda k: hiql_batch(k, tables, 20000, cfg))(jax.random.PRNGKey(0))
+    batch = jax.jit(lambda k: hierarchical_batch(k, tables, 20000, cfg))(jax.random.PRNGKey(0))
     s_ep, s_t = _origin(np.asarray(batch["observations"]))
     g_ep, g_t = _origin(np.asarray(batch["value_goals"]))
     same = g_ep == s_ep
@@ -52,7 +52,7 @@ def test_geometric_offsets_have_mean_one_over_one_minus_gamma(tables) -> None:  
 
 def test_uniform_actor_goals_and_hiql_targets(tables) -> None:  # noqa: ANN001
     cfg = GoalSampling(waysteps=25)
-    batch = jax.jit(lambda k: hiql_batch(k, tables, 20000, cfg))(jax.random.PRNGKey(2))
+    batch = jax.jit(lambda k: hierarchical_batch(k, tables, 20000, cfg))(jax.random.PRNGKey(2))
     s_ep, s_t = _origin(np.asarray(batch["observations"]))
     a_ep, a_t = _origin(np.asarray(batch["actor_goals"]))
     assert (a_ep == s_ep).all() and (a_t >= np.minimum(s_t + 1, 398)).all()  # same trajectory, future

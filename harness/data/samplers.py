@@ -154,8 +154,8 @@ def hierarchical_targets(key: jax.Array, idx: jax.Array, tables: Tables, cfg: Go
     }
 
 
-def hiql_batch(key: jax.Array, tables: Tables, batch_size: int, cfg: GoalSampling) -> dict[str, Any]:
-    """Everything a HIQL-family update reads, from one set of sampled transitions."""
+def hierarchical_batch(key: jax.Array, tables: Tables, batch_size: int, cfg: GoalSampling) -> dict[str, Any]:
+    """Everything a hierarchical (HIQL-style) update reads, from one set of sampled transitions."""
     k_idx, k_value, k_actor, k_high = jax.random.split(key, 4)
     idx = sample_indices(k_idx, tables, batch_size)
     return {
