@@ -24,6 +24,7 @@ the mean, OGBench's `temperature=0`), as OGBench's data generator does.
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
@@ -51,7 +52,9 @@ RESAMPLE_INTERVAL = 100  # OGBench: GymXYWrapper(resample_interval=100)
 
 
 def shipped_path() -> Path:
-    return Path(str(files("suites").joinpath("data/ant_expert.npz")))
+    """The expert generation uses: $HARNESS_ANT_EXPERT if set (your own, or a test's), else the shipped one."""
+    override = os.environ.get("HARNESS_ANT_EXPERT")
+    return Path(override) if override else Path(str(files("suites").joinpath("data/ant_expert.npz")))
 
 
 @dataclass(frozen=True)

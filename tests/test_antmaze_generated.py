@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -15,11 +16,30 @@ from tests.test_grid import harness
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning", "ignore::DeprecationWarning")
 
 
+SHIPPED = ant_expert.shipped_path()
+needs_shipped = pytest.mark.skipif(
+    not SHIPPED.is_file(), reason="no ant expert shipped yet (reports/antmaze-expert.md)"
+)
+
+
+@pytest.fixture(scope="module")
+def expert(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The shipped expert, or (until one passes the gate) an untrained actor: generation's mechanics
+    (determinism, formats, the cell) do not depend on how well the ant walks."""
+    if SHIPPED.is_file():
+        return SHIPPED
+    path = tmp_path_factory.mktemp("expert") / "untrained.npz"
+    config = ant_expert.SACConfig()
+    ant_expert.save_expert(path, ant_expert.init_state(0, config).params["actor"], {"config": asdict(config)})
+    return path
+
+
 @pytest.fixture
-def offline(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """No D4RL files anywhere, and an empty $HARNESS_HOME."""
+def offline(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, expert: Path) -> Path:
+    """No D4RL files anywhere, an empty $HARNESS_HOME, and the expert generation uses."""
     monkeypatch.setenv("HARNESS_HOME", str(tmp_path / "home"))
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    monkeypatch.setenv("HARNESS_ANT_EXPERT", str(expert))
     return tmp_path
 
 
@@ -33,6 +53,7 @@ def _displacement(expert: ant_expert.ExpertPolicy, direction: np.ndarray, steps:
     return env.unwrapped.data.qpos[:2] - start
 
 
+@needs_shipped
 @pytest.mark.parametrize("angle", [0.0, 2.0, 4.0])
 def test_shipped_expert_walks_the_commanded_direction(angle: float) -> None:
     expert = ant_expert.ExpertPolicy()
@@ -43,6 +64,7 @@ def test_shipped_expert_walks_the_commanded_direction(angle: float) -> None:
     assert along > 2.0 and across < along / 2, (moved, direction)  # 100 steps = 10 s of ant time
 
 
+@needs_shipped
 def test_shipped_expert_card_records_how_it_was_made() -> None:
     card = ant_expert.ExpertPolicy().card
     assert card["command"].startswith("harness data expert ant") and card["git_revision"]
@@ -51,7 +73,7 @@ def test_shipped_expert_card_records_how_it_was_made() -> None:
     assert set(gate) == {"medium", "large"} and min(gate.values()) >= ant_expert.GATE_THRESHOLD
 
 
-def test_generation_is_deterministic_and_worker_independent() -> None:
+def test_generation_is_deterministic_and_worker_independent(offline: Path) -> None:
     task = "antmaze-medium-navigate"
     a = locomaze.generate_arrays(task, "ant", "medium", "navigate", (4, 40), workers=1, progress=False)
     b = locomaze.generate_arrays(task, "ant", "medium", "navigate", (4, 40), workers=2, progress=False)
@@ -146,6 +168,7 @@ def test_sac_trains_a_few_fused_steps() -> None:
     assert all(np.isfinite(np.asarray(v)).all() for v in params["Dense_0"].values())
 
 
+@pytest.mark.slow  # ~1.5 min on 2 cores: generation, a cell, 5 ant episodes of 1000 steps
 def test_generated_antmaze_smoke_cell(offline: Path) -> None:
     proc = harness(
         "run",
