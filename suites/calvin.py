@@ -42,6 +42,7 @@ from harness.data.dataset import GoalDataset
 from harness.errors import DatasetError, HarnessError
 from harness.paths import data_dir
 from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
+from suites.settings import SettingsTable, resolve_settings
 
 TASKS = ("calvin",)
 OBS_DIM = 21
@@ -286,6 +287,11 @@ def _first_observation(path: str, mtime: float) -> np.ndarray:
 # ---------------------------------------------------------------- the suite
 
 
+# Per-(task, family) settings (suites/settings.py): HIQL's README runs its IQL baseline on CALVIN
+# with AWR temperature 1 and expectile 0.7.
+ALGO_SETTINGS: SettingsTable = (("*", "gciql", {"alpha": 1.0, "expectile": 0.7}),)
+
+
 @dataclass(frozen=True)
 class CalvinSuite:
     name: str = "calvin"
@@ -343,9 +349,9 @@ class CalvinSuite:
         return default_score(progress)  # completed subtasks / 4 x 100 = subtasks x 25
 
     def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
+        """The rows of ALGO_SETTINGS that match `task` and `algo`'s family."""
         _check_task(task)
-        # HIQL's README runs its IQL baseline on CALVIN with AWR temperature 1 and expectile 0.7.
-        return {"gciql": {"alpha": 1.0, "expectile": 0.7}}.get(algo, {})
+        return resolve_settings(ALGO_SETTINGS, task, algo)
 
 
 SUITE = CalvinSuite()

@@ -25,6 +25,7 @@ import numpy as np
 from harness.data.dataset import GoalDataset
 from harness.errors import DatasetError, HarnessError
 from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
+from suites.settings import SettingsTable, resolve_settings
 
 KINDS = ("partial", "mixed", "complete")
 TASKS = tuple(f"kitchen-{k}" for k in KINDS)
@@ -98,6 +99,11 @@ class KitchenEvalEnv:
         return kitchen_observation(ob), float(progress), bool(terminated or truncated)
 
 
+# Per-(task, family) settings (suites/settings.py): HIQL's README runs its IQL baseline on kitchen
+# with AWR temperature 1 and expectile 0.7.
+ALGO_SETTINGS: SettingsTable = (("*", "gciql", {"alpha": 1.0, "expectile": 0.7}),)
+
+
 @dataclass(frozen=True)
 class KitchenSuite:
     name: str = "kitchen"
@@ -153,9 +159,9 @@ class KitchenSuite:
         return default_score(progress)
 
     def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
+        """The rows of ALGO_SETTINGS that match `task` and `algo`'s family."""
         parse_task(task)
-        # HIQL's README runs its IQL baseline on kitchen with AWR temperature 1 and expectile 0.7.
-        return {"gciql": {"alpha": 1.0, "expectile": 0.7}}.get(algo, {})
+        return resolve_settings(ALGO_SETTINGS, task, algo)
 
 
 SUITE = KitchenSuite()
