@@ -285,6 +285,16 @@ def eval_env_map(maze: str) -> list[list[Any]]:
     return out
 
 
+def env_maze_meta(maze: str) -> dict[str, Any]:
+    """The views' maze keys (suites/locomaze.py) in the evaluation env's gymnasium-robotics frame, where
+    cell (i, j) of an L x W map is centred at ((j + 1/2) s - W s / 2, L s / 2 - (i + 1/2) s): with the
+    rows reversed, (j s - ox, i s - oy) for (ox, oy) = ((W - 1) s / 2, (L - 1) s / 2)."""
+    rows = [[1 if c == 1 else 0 for c in row] for row in reversed(eval_env_map(maze))]
+    length, width = len(rows), len(rows[0])
+    offset = [(width - 1) * SCALING / 2, (length - 1) * SCALING / 2]
+    return {"maze_map": rows, "maze_unit": SCALING, "maze_offset": offset}
+
+
 # ---------------------------------------------------------------- evaluation env
 
 
@@ -459,7 +469,7 @@ class AntMazeSuite:
             "profile": profile,
             "xy_frame": "gymnasium-robotics",
             "env_id": ENV_IDS[task],
-            "maze_unit": SCALING,
+            **env_maze_meta(maze),
         }
         if maze != "ultra":
             from harness.data.loaders import load_minari

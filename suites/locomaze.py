@@ -12,8 +12,8 @@ cell pairs per maze (ultra: ours, the first being antmaze-ultra's R -> G), succe
 goal radius (point 1.0, ant 0.5).
 
 Dataset meta keys read by the engine's views (`harness data plot`, `harness rollouts`): `maze_map`
-(rows of 0 free / 1 wall), `maze_unit` and `maze_offset` (cell (i, j) is centred at
-(j * unit - offset, i * unit - offset)); `maze_meta` writes them.
+(rows of 0 free / 1 wall), `maze_unit` and `maze_offset` (one number, or (x, y): cell (i, j) is
+centred at (j * unit - offset_x, i * unit - offset_y)); `maze_meta` writes them.
 """
 
 from __future__ import annotations

@@ -26,14 +26,20 @@ def describe(dataset: GoalDataset) -> str:
     return "\n".join(lines)
 
 
-def draw_maze_walls(ax: object, maze_map: object, unit: float = 4.0, offset: float = 4.0) -> None:
-    """Grey squares for the wall cells (maze_map == 1); cell (i, j) is centred at (j*unit - offset, i*unit - offset)."""
+def _offsets(offset: float | tuple[float, float]) -> np.ndarray:
+    """The maze meta's `maze_offset`: one number for both axes, or (x, y)."""
+    return np.broadcast_to(np.asarray(offset, dtype=np.float64), (2,))
+
+
+def draw_maze_walls(ax: object, maze_map: object, unit: float = 4.0, offset: float | tuple[float, float] = 4.0) -> None:
+    """Grey squares for the wall cells (maze_map == 1); cell (i, j) is centred at (j*unit - ox, i*unit - oy)."""
     from matplotlib.patches import Rectangle
 
+    ox, oy = _offsets(offset)
     for i, j in zip(*np.nonzero(np.asarray(maze_map) == 1)):
         ax.add_patch(
             Rectangle(
-                (j * unit - offset - unit / 2, i * unit - offset - unit / 2),
+                (j * unit - ox - unit / 2, i * unit - oy - unit / 2),
                 unit,
                 unit,
                 facecolor="0.6",
@@ -42,10 +48,12 @@ def draw_maze_walls(ax: object, maze_map: object, unit: float = 4.0, offset: flo
         )
 
 
-def in_wall(xy: np.ndarray, maze_map: object, unit: float = 4.0, offset: float = 4.0) -> np.ndarray:
+def in_wall(
+    xy: np.ndarray, maze_map: object, unit: float = 4.0, offset: float | tuple[float, float] = 4.0
+) -> np.ndarray:
     """Whether each xy lies in a wall cell (or outside the map), with draw_maze_walls' cell layout."""
     walls = np.asarray(maze_map)
-    ij = np.floor((np.asarray(xy)[..., ::-1] + offset) / unit + 0.5).astype(int)
+    ij = np.floor((np.asarray(xy)[..., ::-1] + _offsets(offset)[::-1]) / unit + 0.5).astype(int)
     inside = (ij >= 0).all(-1) & (ij[..., 0] < walls.shape[0]) & (ij[..., 1] < walls.shape[1])
     clipped = np.clip(ij, 0, np.array(walls.shape) - 1)
     return ~inside | (walls[clipped[..., 0], clipped[..., 1]] == 1)
