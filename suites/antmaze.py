@@ -451,9 +451,12 @@ class AntMazeSuite:
         present = tuple(t for t in D4RL_TASKS if d4rl_present(t))
         if present:
             return present, f"antmaze: D4RL files found for {', '.join(present)}; running those (the paper's data)"
+        from suites.ant_expert import shipped_path
+
+        walker = f"the ant expert {shipped_path()}" if shipped_path().is_file() else "an ant expert (none yet)"
         return GENERATED.tasks, (
-            "antmaze: no D4RL files here; running the OGBench-protocol tasks generated "
-            "offline with the shipped ant expert (--tasks picks others)"
+            "antmaze: no D4RL files here; running the OGBench-protocol tasks generated offline with "
+            f"{walker} (--tasks picks others)"
         )
 
     def _hint(self, task: str) -> str:
