@@ -78,6 +78,8 @@ class OGBenchEvalEnv:
         return self.env.unwrapped
 
     def reset(self, task: EvalTask, seed: int) -> tuple[np.ndarray, np.ndarray]:
+        np.random.seed(seed % (2**31))  # OGBench draws start/goal noise from np.random: seed it per episode
+        self.env.action_space.seed(seed)  # and the random steps before the goal observation
         ob, info = self.env.reset(seed=seed, options={"render_goal": False, **task.options})
         return np.asarray(ob, dtype=np.float32), np.asarray(info["goal"], dtype=np.float32)
 
