@@ -276,7 +276,11 @@ def eval_env_map(maze: str) -> list[list[Any]]:
     """The map the evaluation env is built from (gymnasium-robotics orientation)."""
     if maze == "ultra":
         return env_map_from_d4rl(ultra_d4rl_map())
-    from gymnasium_robotics.envs.maze import maps
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gymnasium_robotics' import-time notices (Adroit reward versions)
+        from gymnasium_robotics.envs.maze import maps
 
     base = {"medium": maps.MEDIUM_MAZE, "large": maps.LARGE_MAZE}[maze]
     out = [[1 if c == 1 else 0 for c in row] for row in base]
@@ -472,13 +476,13 @@ class AntMazeSuite:
             "profile": profile,
             "xy_frame": "gymnasium-robotics",
             "env_id": ENV_IDS[task],
-            **env_maze_meta(maze),
         }
         if maze != "ultra":
             from harness.data.loaders import load_minari
 
             data = load_minari(MINARI_IDS[task], observation_keys=MINARI_OBSERVATION_KEYS, hint=self._hint(task))
-            return dataclasses.replace(data, meta={**data.meta, **meta, "minari_id": MINARI_IDS[task]})
+            meta = {**data.meta, **meta, **env_maze_meta(maze), "minari_id": MINARI_IDS[task]}
+            return dataclasses.replace(data, meta=meta)
         from harness.data.loaders import load_d4rl_hdf5
 
         path = ultra_path(kind)
@@ -494,7 +498,7 @@ class AntMazeSuite:
         for key in ("infos/qpos", "infos/goal"):
             if key in extras and extras[key].ndim == 2 and extras[key].shape[1] >= 2:
                 extras[key] = _convert_xy(extras[key], offset)
-        meta.update(env_maze_map=env_map_from_d4rl(d4rl_map), d4rl_to_env_offset=offset.tolist())
+        meta.update(env_maze_map=env_map_from_d4rl(d4rl_map), d4rl_to_env_offset=offset.tolist(), **env_maze_meta(maze))
         return dataclasses.replace(
             data,
             observations=_convert_xy(data.observations, offset),
