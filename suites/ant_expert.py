@@ -364,6 +364,14 @@ class ExpertPolicy:
         )
         self._act = deterministic_actor(self.config)
 
+    @classmethod
+    def of(cls, params: dict[str, Any], cfg: SACConfig) -> ExpertPolicy:
+        """A policy from in-memory actor params (a training snapshot), without a file."""
+        policy = cls.__new__(cls)
+        policy.params, policy.card, policy.config = params, {"config": asdict(cfg)}, cfg
+        policy._act = deterministic_actor(cfg)
+        return policy
+
     def __call__(self, proprioception: np.ndarray, direction: np.ndarray) -> np.ndarray:
         obs = np.concatenate([proprioception, direction], -1).astype(np.float32)
         return np.asarray(self._act(self.params, obs))
@@ -373,6 +381,12 @@ class ExpertPolicy:
 
 GATE_MAZES = ("medium", "large")
 GATE_THRESHOLD = 0.9  # share of noiseless oracle-driven episodes that must reach their goal, per maze
+# Which snapshot ships: SAC's late snapshots differ most in how often the ant flips at a wall, which the
+# directional return barely sees. So the evaluations from SELECT_FROM of training on are candidates,
+# screened on antmaze-large (the harder gate maze) with episodes the gate itself does not use.
+SELECT_FROM = 0.6
+SCREEN_EPISODES_PER_TASK = 4
+SCREEN_SEED = 100  # the gate's episodes are seeded 0..9 (+ 1000 x task id); these 100..
 
 
 def quality_gate(expert: ExpertPolicy, episodes_per_task: int = 10) -> dict[str, float]:
@@ -381,6 +395,22 @@ def quality_gate(expert: ExpertPolicy, episodes_per_task: int = 10) -> dict[str,
 
     act = locomaze.ant_controller(expert)
     return {maze: locomaze.oracle_success_rate("ant", maze, act, episodes_per_task) for maze in GATE_MAZES}
+
+
+def select_snapshot(
+    snapshots: dict[int, dict[str, Any]], cfg: SACConfig, log: Callable[[str], None] = print
+) -> tuple[int, dict[int, float]]:
+    """The candidate (env steps) with the highest screening success on antmaze-large (the later one on a
+    tie), and every candidate's screening success."""
+    from suites import locomaze
+
+    screening = {}
+    for step, params in sorted(snapshots.items()):
+        act = locomaze.ant_controller(ExpertPolicy.of(params, cfg))
+        screening[step] = locomaze.oracle_success_rate("ant", "large", act, SCREEN_EPISODES_PER_TASK, SCREEN_SEED)
+        log(f"screening snapshot {step}: antmaze-large oracle-driven success {screening[step]:.2f}")
+    best = max(screening, key=lambda step: (screening[step], step))
+    return best, screening
 
 
 def _versions() -> dict[str, str]:
@@ -428,18 +458,40 @@ def ship(
 
 
 def retrain(
-    out: Path | None = None, seed: int = 0, train_steps: int | None = None, log: Callable[[str], None] = print
+    out: Path | None = None, seed: int = 0, cfg: SACConfig | None = None, log: Callable[[str], None] = print
 ) -> dict[str, Any]:
     """`harness data expert ant`: train with OGBench's settings, gate, and ship to `out` (default: the package)."""
     import subprocess
 
-    cfg = SACConfig() if train_steps is None else SACConfig(train_steps=train_steps)
+    cfg = cfg or SACConfig()
     revision = (
         subprocess.run(
             ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent
         ).stdout.strip()
         or "unknown"
     )
-    params, figures = train(cfg, seed, log=log)
-    command = f"harness data expert ant --seed {seed}" + (f" --steps {train_steps}" if train_steps else "")
-    return ship(params, figures, cfg, seed, out or shipped_path(), command, revision, log)
+    snapshots: dict[int, dict[str, Any]] = {}
+
+    def keep(step: int, params: dict[str, Any]) -> None:
+        if step >= SELECT_FROM * cfg.train_steps:
+            snapshots[step] = params
+
+    _, figures = train(cfg, seed, log=log, on_eval=keep)
+    chosen, screening = select_snapshot(snapshots, cfg, log)
+    shipped = {"env_steps": chosen, **evaluate_directional(snapshots[chosen], cfg, cfg.final_eval_episodes, seed)}
+    log(f"shipped snapshot {chosen}: directional return {shipped['return_mean']:.1f} +- {shipped['return_std']:.1f}")
+    figures = {**figures, "selection": selection_record(chosen, screening), "shipped_directional": shipped}
+    steps = "" if cfg.train_steps == SACConfig.train_steps else f" --steps {cfg.train_steps}"
+    command = f"harness data expert ant --seed {seed}{steps}"
+    return ship(snapshots[chosen], figures, cfg, seed, out or shipped_path(), command, revision, log)
+
+
+def selection_record(chosen: int, screening: dict[int, float]) -> dict[str, Any]:
+    """The card's account of which snapshot shipped and why."""
+    return {
+        "chosen_env_steps": chosen,
+        "screening_maze": "large",
+        "screening_episodes": 5 * SCREEN_EPISODES_PER_TASK,
+        "screening_seed": SCREEN_SEED,
+        "screening_success": {str(step): rate for step, rate in screening.items()},
+    }

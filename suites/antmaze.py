@@ -442,11 +442,13 @@ class AntMazeSuite:
         """`harness data expert ant`: retrain the data-collection ant (suites/ant_expert.py), gate it, ship it."""
         from suites import ant_expert
 
-        card = ant_expert.retrain(out, seed=seed, train_steps=train_steps)
-        final = card["training"]["evaluations"][-1]
+        cfg = ant_expert.SACConfig() if train_steps is None else ant_expert.SACConfig(train_steps=train_steps)
+        card = ant_expert.retrain(out, seed=seed, cfg=cfg)
+        final = card["training"]["shipped_directional"]
         return (
-            f"ant expert: directional return {final['return_mean']:.1f} +- {final['return_std']:.1f} over "
-            f"{final['episodes']} episodes; oracle-driven success {card['quality_gate']['oracle_success']}; "
+            f"ant expert (snapshot at {final['env_steps']} env steps): directional return "
+            f"{final['return_mean']:.1f} +- {final['return_std']:.1f} over {final['episodes']} episodes; "
+            f"oracle-driven success {card['quality_gate']['oracle_success']}; "
             f"wrote {out or ant_expert.shipped_path()}"
         )
 

@@ -68,7 +68,10 @@ def test_shipped_expert_walks_the_commanded_direction(angle: float) -> None:
 def test_shipped_expert_card_records_how_it_was_made() -> None:
     card = ant_expert.ExpertPolicy().card
     assert card["command"].startswith("harness data expert ant") and card["git_revision"]
-    assert card["config"]["train_steps"] == 400_000 and card["config"]["lr"] == 1e-4
+    assert card["config"]["lr"] == 1e-4 and card["config"]["batch_size"] == 256
+    selection = card["training"]["selection"]
+    assert str(selection["chosen_env_steps"]) in selection["screening_success"]
+    assert selection["chosen_env_steps"] == card["training"]["shipped_directional"]["env_steps"]
     gate = card["quality_gate"]["oracle_success"]
     assert set(gate) == {"medium", "large"} and min(gate.values()) >= ant_expert.GATE_THRESHOLD
 
@@ -166,6 +169,29 @@ def test_sac_trains_a_few_fused_steps() -> None:
     params, figures = ant_expert.train(cfg, seed=0, log=lambda _: None)
     assert figures["updates"] == (96 - 32) + 4 and figures["evaluations"][-1]["episodes"] == 2
     assert all(np.isfinite(np.asarray(v)).all() for v in params["Dense_0"].values())
+
+
+def test_retrain_ships_the_best_screened_snapshot(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """retrain keeps the late snapshots, screens them on episodes the gate does not use, ships the best."""
+    calls = []
+
+    def fake_rate(loco: str, maze: str, act: object, episodes_per_task: int = 10, seed: int = 0) -> float:
+        calls.append((maze, episodes_per_task, seed))
+        screened = sum(1 for call in calls if call[2] == ant_expert.SCREEN_SEED)
+        return {1: 0.5, 2: 0.95, 3: 0.95, 4: 0.6}[screened] if seed == ant_expert.SCREEN_SEED else 0.92
+
+    monkeypatch.setattr(locomaze, "oracle_success_rate", fake_rate)
+    cfg = ant_expert.SACConfig(
+        train_steps=96, seed_steps=32, num_envs=4, eval_every=12, eval_episodes=1, final_eval_episodes=1
+    )
+    card = ant_expert.retrain(tmp_path / "ant.npz", seed=0, cfg=cfg, log=lambda _: None)
+    selection = card["training"]["selection"]  # evaluations every 12 steps; candidates from 0.6 x 96 on
+    assert selection["screening_success"] == {"60": 0.5, "72": 0.95, "84": 0.95, "96": 0.6}
+    assert selection["chosen_env_steps"] == 84  # the best; of a tie, the later snapshot
+    assert card["quality_gate"]["oracle_success"] == {"medium": 0.92, "large": 0.92}
+    assert card["command"] == "harness data expert ant --seed 0 --steps 96"
+    assert {seed for _, _, seed in calls} == {0, ant_expert.SCREEN_SEED}
+    assert (tmp_path / "ant.npz").is_file() and not (tmp_path / "ant-rejected.npz").exists()
 
 
 @pytest.mark.slow  # ~1.5 min on 2 cores: generation, a cell, 5 ant episodes of 1000 steps
