@@ -477,13 +477,27 @@ def retrain(
             snapshots[step] = params
 
     _, figures = train(cfg, seed, log=log, on_eval=keep)
+    steps = "" if cfg.train_steps == SACConfig.train_steps else f" --steps {cfg.train_steps}"
+    command = f"harness data expert ant --seed {seed}{steps}"
+    return ship_best(snapshots, figures, cfg, seed, out or shipped_path(), command, revision, log)
+
+
+def ship_best(
+    snapshots: dict[int, dict[str, Any]],
+    figures: dict[str, Any],
+    cfg: SACConfig,
+    seed: int,
+    out: Path,
+    command: str,
+    git_revision: str,
+    log: Callable[[str], None] = print,
+) -> dict[str, Any]:
+    """Screen the candidate snapshots, measure the chosen one's directional return, gate and ship it."""
     chosen, screening = select_snapshot(snapshots, cfg, log)
     shipped = {"env_steps": chosen, **evaluate_directional(snapshots[chosen], cfg, cfg.final_eval_episodes, seed)}
     log(f"shipped snapshot {chosen}: directional return {shipped['return_mean']:.1f} +- {shipped['return_std']:.1f}")
     figures = {**figures, "selection": selection_record(chosen, screening), "shipped_directional": shipped}
-    steps = "" if cfg.train_steps == SACConfig.train_steps else f" --steps {cfg.train_steps}"
-    command = f"harness data expert ant --seed {seed}{steps}"
-    return ship(snapshots[chosen], figures, cfg, seed, out or shipped_path(), command, revision, log)
+    return ship(snapshots[chosen], figures, cfg, seed, out, command, git_revision, log)
 
 
 def selection_record(chosen: int, screening: dict[int, float]) -> dict[str, Any]:
