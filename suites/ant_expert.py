@@ -24,11 +24,9 @@ the mean, OGBench's `temperature=0`), as OGBench's data generator does.
 from __future__ import annotations
 
 import json
-import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
-from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
@@ -43,18 +41,13 @@ from flax.traverse_util import flatten_dict, unflatten_dict
 from algorithms.common.networks import MLP, default_init
 from harness.errors import HarnessError
 from harness.paths import atomic_path
+from suites.locomaze import ant_expert_path
 
 ENV_ID = "online-ant-xy-v0"
 OBS_DIM = 29  # 27 proprioceptive dims (no xy) + the 2-dim direction
 ACTION_DIM = 8
 EPISODE_STEPS = 1000  # online-ant-v0's time limit
 RESAMPLE_INTERVAL = 100  # OGBench: GymXYWrapper(resample_interval=100)
-
-
-def shipped_path() -> Path:
-    """The expert generation uses: $HARNESS_ANT_EXPERT if set (your own, or a test's), else the shipped one."""
-    override = os.environ.get("HARNESS_ANT_EXPERT")
-    return Path(override) if override else Path(str(files("suites").joinpath("data/ant_expert.npz")))
 
 
 @dataclass(frozen=True)
@@ -343,7 +336,7 @@ def save_expert(path: Path, actor_params: dict[str, Any], card: dict[str, Any]) 
 
 def load_expert(path: Path | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
     """(actor params, card) of the shipped expert (or of `path`)."""
-    path = path or shipped_path()
+    path = path or ant_expert_path()
     if not path.is_file():
         raise HarnessError(
             f"no ant expert at {path}; run `harness data expert ant` to train one (its cost: reports/antmaze-expert.md)"
@@ -479,7 +472,7 @@ def retrain(
     _, figures = train(cfg, seed, log=log, on_eval=keep)
     steps = "" if cfg.train_steps == SACConfig.train_steps else f" --steps {cfg.train_steps}"
     command = f"harness data expert ant --seed {seed}{steps}"
-    return ship_best(snapshots, figures, cfg, seed, out or shipped_path(), command, revision, log)
+    return ship_best(snapshots, figures, cfg, seed, out or ant_expert_path(), command, revision, log)
 
 
 def ship_best(

@@ -449,7 +449,7 @@ class AntMazeSuite:
             f"ant expert (snapshot at {final['env_steps']} env steps): directional return "
             f"{final['return_mean']:.1f} +- {final['return_std']:.1f} over {final['episodes']} episodes; "
             f"oracle-driven success {card['quality_gate']['oracle_success']}; "
-            f"wrote {out or ant_expert.shipped_path()}"
+            f"wrote {out or locomaze.ant_expert_path()}"
         )
 
     def default_tasks(self) -> tuple[tuple[str, ...], str]:
@@ -457,9 +457,9 @@ class AntMazeSuite:
         present = tuple(t for t in D4RL_TASKS if d4rl_present(t))
         if present:
             return present, f"antmaze: D4RL files found for {', '.join(present)}; running those (the paper's data)"
-        from suites.ant_expert import shipped_path
 
-        walker = f"the ant expert {shipped_path()}" if shipped_path().is_file() else "an ant expert (none yet)"
+        expert = locomaze.ant_expert_path()
+        walker = f"the ant expert {expert}" if expert.is_file() else "an ant expert (none yet)"
         return GENERATED.tasks, (
             "antmaze: no D4RL files here; running the OGBench-protocol tasks generated offline with "
             f"{walker} (--tasks picks others)"

@@ -16,7 +16,7 @@ from tests.test_grid import harness
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning", "ignore::DeprecationWarning")
 
 
-SHIPPED = ant_expert.shipped_path()
+SHIPPED = locomaze.ant_expert_path()
 needs_shipped = pytest.mark.skipif(
     not SHIPPED.is_file(), reason="no ant expert shipped yet (reports/antmaze-expert.md)"
 )
