@@ -20,7 +20,9 @@ if __name__ == "__main__":
         for episode in range(10):
             ob, _ = env.reset(task, 1000 * task.options["task_id"] + episode)
             lowest, success = np.inf, 0.0
-            for step in range(env.max_episode_steps):
+            steps = 0
+            while steps < env.max_episode_steps:
+                steps += 1
                 ob, success, done = env.step(act(ob, locomaze.oracle_direction(env.env, oracle, final_goal=True)))
                 lowest = min(lowest, float(env.env.unwrapped.data.qpos[2]))
                 if done:
@@ -28,7 +30,7 @@ if __name__ == "__main__":
             if not success:
                 distance = float(np.linalg.norm(env.env.get_xy() - env.env.cur_goal_xy))
                 print(
-                    f"task {task.options['task_id']} episode {episode}: {step + 1} steps, {distance:.1f} m from the goal, "
-                    f"lowest torso z {lowest:.2f}",
+                    f"task {task.options['task_id']} episode {episode}: {steps} steps, "
+                    f"{distance:.1f} m from the goal, lowest torso z {lowest:.2f}",
                     flush=True,
                 )
