@@ -19,10 +19,12 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run as a script: the repository root
+from benchmarks.grid_cli import ROOT, run_timed, smoke_grid_command  # noqa: E402
+
 PAPER_TABLE_9 = {"hiql": 257.0, "rdhrl": 82.0}  # updates/s on an A40, one seed (Table 9)
 NAMES = {"hiql": "HIQL", "rdhrl": "RD-HRL"}
 TASK = "pointmaze-medium-navigate"
-ROOT = Path(__file__).resolve().parent.parent
 
 
 @dataclass(frozen=True)
@@ -63,33 +65,8 @@ def throughput(sizes: Sizes, out: Path) -> dict[str, dict[int, float]]:
 
 def grid_wall_time(sizes: Sizes, out: Path) -> tuple[float, str]:
     """Seconds of `harness run` over a smoke-budget grid of `grid_seeds` seeds, and its first line."""
-    cmd = [
-        sys.executable,
-        "-m",
-        "harness.cli",
-        "run",
-        "--suite",
-        "pointmaze",
-        "--tasks",
-        TASK,
-        "--algos",
-        ",".join(PAPER_TABLE_9),
-        "--seeds",
-        str(sizes.grid_seeds),
-        "--profile",
-        "smoke",
-        "--gpus",
-        str(sizes.gpus),
-        "--out",
-        str(out),
-        "--quiet",
-    ]
-    start = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    elapsed = time.perf_counter() - start
-    if proc.returncode != 0:
-        raise SystemExit(f"gpu_check: the grid failed ({proc.returncode}):\n{proc.stderr[-3000:]}")
-    return elapsed, proc.stderr.splitlines()[0]
+    cmd = smoke_grid_command([TASK], list(PAPER_TABLE_9), sizes.grid_seeds, out, ("--gpus", str(sizes.gpus)))
+    return run_timed(cmd, "gpu_check: the grid")
 
 
 def table(rates: dict[str, dict[int, float]], groups: tuple[int, ...]) -> str:

@@ -153,9 +153,14 @@ def run_group(
         evaluator = Evaluator(get_suite(cells[0].suite), cells[0].task, budget.eval_episodes, [c.seed for c in cells])
         spec = Spec(dataset.obs_dim, dataset.action_dim, prepared.info)
         state, key, step = start_state(store, cells, algo, spec, config, grouped)
+        # Where a cell's time goes (reports/benchmarks.md): setup = program, evaluator and state
+        # construction; train includes compiling (or loading from the cache) the update program;
+        # save = rows and checkpoints (a row carries the figures up to the evaluation before it).
+        timing, clock = {"setup": time.time() - started, "train": 0.0, "eval": 0.0, "save": 0.0}, time.time()
         last: dict[str, dict[str, Any]] = {}
         for eval_step in [s for s in budget.eval_steps() if s > step]:
             state, key, metrics, diverged = trainer.run_seeds(state, key, step, eval_step - step)
+            timing["train"], clock = timing["train"] + time.time() - clock, time.time()
             live, state, key, kept = drop_diverged(store, live, diverged, state, key, grouped)
             if not live:
                 return
@@ -163,6 +168,7 @@ def run_group(
             results = evaluator.evaluate(
                 make_policy(algo, state, len(live) if grouped else None), [c.seed for c in live]
             )
+            timing["eval"], clock = timing["eval"] + time.time() - clock, time.time()
             for cell, i, result, one in zip(live, kept, results, seed_states(state, key, grouped)):
                 save_evaluation(
                     store,
@@ -174,10 +180,12 @@ def run_group(
                         per_task=result.per_task,
                         metrics=metrics[i],
                         wall_time_s=time.time() - started,
+                        timing=dict(timing),
                     ),
                     *one,
                 )
                 last[cell.cell_id] = {"step": step, "score": result.score}
+            timing["save"], clock = timing["save"] + time.time() - clock, time.time()
         for cell in live:
             store.mark_done(cell, last.get(cell.cell_id, {}))
     except Exception as exc:  # the grid goes on; the reason and traceback are kept

@@ -63,6 +63,7 @@ class Row:
     per_task: dict[str, float] = field(default_factory=dict)  # eval-task name -> score
     metrics: dict[str, float] = field(default_factory=dict)  # training metrics at that step
     wall_time_s: float = 0.0
+    timing: dict[str, float] = field(default_factory=dict)  # seconds so far in this process: setup, train, eval
 
     def to_json(self) -> dict[str, Any]:
         c = self.cell
@@ -80,6 +81,7 @@ class Row:
             **{f"task/{k}": v for k, v in self.per_task.items()},
             **{f"metric/{k}": v for k, v in self.metrics.items()},
             "wall_time_s": self.wall_time_s,
+            **{f"time/{k}_s": v for k, v in self.timing.items()},
         }
 
 

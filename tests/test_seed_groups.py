@@ -45,7 +45,8 @@ def run(out: Path, seeds: list[int], dataset) -> ResultsStore:  # noqa: ANN001
 
 def rows(store: ResultsStore, seed: int) -> list[dict]:
     paths = sorted((store.root / "rows" / cell(seed).cell_id).glob("*.json"))
-    return [{k: v for k, v in json.loads(p.read_text()).items() if k != "wall_time_s"} for p in paths]
+    timed = lambda k: k == "wall_time_s" or k.startswith("time/")  # noqa: E731
+    return [{k: v for k, v in json.loads(p.read_text()).items() if not timed(k)} for p in paths]
 
 
 def assert_rows_close(a: list[dict], b: list[dict]) -> None:
