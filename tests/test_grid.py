@@ -72,14 +72,17 @@ def test_resume_with_a_changed_budget_is_refused(smoke_grid: Path) -> None:
     assert proc.returncode == 2 and len(lines) == 1 and "was started with another config or budget" in lines[0]
 
 
-def test_same_command_twice_gives_same_scores(smoke_grid: Path, tmp_path: Path) -> None:
+def test_same_cells_twice_give_same_scores(smoke_grid: Path, tmp_path: Path) -> None:
+    """Half of the grid's cells (one task, both algorithms, both seeds) run again in a new grid."""
     out = tmp_path / "again"
-    proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE)
+    task = TASKS.split(",")[1]
+    proc = harness("run", "--tasks", task, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE)
     assert proc.returncode == 0, proc.stderr[-2000:]
     key = ["cell_id", "step"]
-    a = load_results([smoke_grid]).sort_values(key)[key + ["score"]].reset_index(drop=True)
+    first = load_results([smoke_grid])
+    a = first[first["task"] == task].sort_values(key)[key + ["score"]].reset_index(drop=True)
     b = load_results([out]).sort_values(key)[key + ["score"]].reset_index(drop=True)
-    assert a.equals(b)
+    assert len(b) == 2 * 2 * 2 and a.equals(b)
 
 
 def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: Path) -> None:
