@@ -412,23 +412,31 @@ def _versions() -> dict[str, str]:
     return {name: version(name) for name in ("jax", "flax", "optax", "mujoco", "gymnasium", "ogbench")}
 
 
+@dataclass(frozen=True)
+class Provenance:
+    """Where a trained expert goes and how it was made, for its card."""
+
+    out: Path
+    seed: int
+    command: str
+    git_revision: str
+
+
 def ship(
     params: dict[str, Any],
     figures: dict[str, Any],
     cfg: SACConfig,
-    seed: int,
-    out: Path,
-    command: str,
-    git_revision: str,
+    made: Provenance,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
-    """Gate a trained actor and write it to `out` (with its card) only if it passes; return the card.
+    """Gate a trained actor and write it to `made.out` (with its card) only if it passes; return the card.
 
-    A failing actor is kept beside `out` as `*-rejected.npz` (for inspection) and raises HarnessError."""
+    A failing actor is kept beside it as `*-rejected.npz` (for inspection) and raises HarnessError."""
+    out = made.out
     card = {
-        "command": command,
-        "seed": seed,
-        "git_revision": git_revision,
+        "command": made.command,
+        "seed": made.seed,
+        "git_revision": made.git_revision,
         "config": asdict(cfg),
         "versions": _versions(),
         "training": figures,
@@ -472,25 +480,24 @@ def retrain(
     _, figures = train(cfg, seed, log=log, on_eval=keep)
     steps = "" if cfg.train_steps == SACConfig.train_steps else f" --steps {cfg.train_steps}"
     command = f"harness data expert ant --seed {seed}{steps}"
-    return ship_best(snapshots, figures, cfg, seed, out or ant_expert_path(), command, revision, log)
+    made = Provenance(out or ant_expert_path(), seed, command, revision)
+    return ship_best(snapshots, figures, cfg, made, log)
 
 
 def ship_best(
     snapshots: dict[int, dict[str, Any]],
     figures: dict[str, Any],
     cfg: SACConfig,
-    seed: int,
-    out: Path,
-    command: str,
-    git_revision: str,
+    made: Provenance,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Screen the candidate snapshots, measure the chosen one's directional return, gate and ship it."""
     chosen, screening = select_snapshot(snapshots, cfg, log)
-    shipped = {"env_steps": chosen, **evaluate_directional(snapshots[chosen], cfg, cfg.final_eval_episodes, seed)}
+    directional = evaluate_directional(snapshots[chosen], cfg, cfg.final_eval_episodes, made.seed)
+    shipped = {"env_steps": chosen, **directional}
     log(f"shipped snapshot {chosen}: directional return {shipped['return_mean']:.1f} +- {shipped['return_std']:.1f}")
     figures = {**figures, "selection": selection_record(chosen, screening), "shipped_directional": shipped}
-    return ship(snapshots[chosen], figures, cfg, seed, out, command, git_revision, log)
+    return ship(snapshots[chosen], figures, cfg, made, log)
 
 
 def selection_record(chosen: int, screening: dict[int, float]) -> dict[str, Any]:
