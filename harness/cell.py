@@ -53,9 +53,10 @@ def budget_for(
     cell: Cell, train_steps: int | None = None, eval_every: int | None = None, eval_episodes: int | None = None
 ) -> Budget:
     profile = get_suite(cell.suite).profiles[cell.profile]
+    steps, every = profile.steps_for(cell.task)
     return Budget(
-        train_steps=train_steps or profile.train_steps,
-        eval_every=eval_every or profile.eval_every,
+        train_steps=train_steps or steps,
+        eval_every=eval_every or every,
         eval_episodes=eval_episodes or profile.eval_episodes,
     )
 

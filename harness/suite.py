@@ -28,6 +28,11 @@ class Profile:
     train_steps: int
     eval_every: int
     eval_episodes: int  # per evaluation task
+    task_budgets: dict[str, tuple[int, int]] = field(default_factory=dict)  # task -> (train_steps, eval_every)
+
+    def steps_for(self, task: str) -> tuple[int, int]:
+        """(training steps, evaluation interval) of `task`: its own budget where the profile sets one."""
+        return self.task_budgets.get(task, (self.train_steps, self.eval_every))
 
 
 @dataclass(frozen=True)

@@ -432,10 +432,13 @@ class AntMazeSuite:
 
     @property
     def profiles(self) -> dict[str, Profile]:
-        # cpu: 50k updates, evaluated every 10k on 5 tasks x 10 episodes, sized for a HIQL cell of about
-        # ten minutes on this project's 2-core reference machine (measured, with the learning curve
-        # against OGBench's 1M-update numbers, in reports/antmaze-cpu-calibration.md).
-        cpu = Profile("cpu", train_steps=50_000, eval_every=10_000, eval_episodes=10)
+        # cpu: 50k updates, evaluated every 10k on 5 tasks x 10 episodes: a HIQL cell of about ten
+        # minutes on this project's 2-core reference machine. The larger mazes get 200k (every 25k):
+        # HIQL stays at 0-8 % on antmaze-large up to 125k updates and leaves the floor only after
+        # (measured, with the learning curves against OGBench's 1M-update numbers, in
+        # reports/antmaze-cpu-calibration.md); giant and ultra are not calibrated and get large's.
+        larger = {t: (200_000, 25_000) for t in GENERATED.tasks if "-medium-" not in t}
+        cpu = Profile("cpu", train_steps=50_000, eval_every=10_000, eval_episodes=10, task_budgets=larger)
         return {**paper_scale_profiles(), "cpu": cpu}
 
     def train_expert(self, name: str, out: Path | None, seed: int, train_steps: int | None) -> str:

@@ -158,6 +158,21 @@ def test_generated_task_settings_reach_the_whole_family() -> None:
     assert (rdhrl.n_clusters, rdhrl.min_future_clusters, rdhrl.discount) == (66, 4, 0.995)
 
 
+def test_cpu_budget_is_per_maze_and_the_command_line_overrides_it() -> None:
+    """The calibrated cpu budgets: 50k updates on medium, 200k on the larger mazes; --steps wins."""
+    from harness.cell import budget_for
+    from harness.results import Cell
+
+    def budget(task: str, steps: int | None = None) -> tuple[int, int]:
+        b = budget_for(Cell("antmaze", task, "hiql", 0, "cpu"), train_steps=steps)
+        return b.train_steps, b.eval_every
+
+    assert budget("antmaze-medium-navigate") == budget("antmaze-medium-stitch") == (50_000, 10_000)
+    assert budget("antmaze-large-navigate") == budget("antmaze-ultra-stitch") == (200_000, 25_000)
+    assert budget("antmaze-large-navigate", steps=30_000) == (30_000, 25_000)
+    assert budget("antmaze-large-diverse") == (50_000, 10_000)  # the D4RL tasks: not calibrated here
+
+
 def test_oracle_gate_measures_a_controller() -> None:
     """The gate's measurement on the point mass: following the oracle direction reaches every goal."""
     assert locomaze.oracle_success_rate("point", "medium", locomaze.controller("point"), episodes_per_task=1) == 1.0
