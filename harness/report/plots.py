@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import scipy.stats
 from matplotlib.figure import Figure
+from matplotlib.ticker import EngFormatter
 
 from harness.errors import HarnessError
 from harness.report.columns import (
@@ -68,6 +69,7 @@ def plot_learning_curves(
             ax.plot(stats.index, stats["mean"], color=colors[key], label=display_label(key, names))
             ax.fill_between(stats.index, low, high, color=colors[key], alpha=0.2)
         ax.set(title=task, xlabel="training step", ylabel=value.removeprefix("metric/"))
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 25k, 1M: long step numbers do not overlap
         ax.legend(fontsize="small")
     return _save(fig, out_dir, filename)
 
