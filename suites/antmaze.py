@@ -432,8 +432,8 @@ class AntMazeSuite:
 
     @property
     def profiles(self) -> dict[str, Profile]:
-        # cpu: 50k updates, evaluated every 10k on 5 tasks x 10 episodes: a HIQL cell of about ten
-        # minutes on this project's 2-core reference machine. The larger mazes get 200k (every 25k):
+        # cpu: 50k updates, evaluated every 10k on 5 tasks x 10 episodes: a HIQL cell of about 11
+        # minutes alone on this project's 2-core reference machine. The larger mazes get 200k (every 25k):
         # HIQL stays at 0-8 % on antmaze-large up to 125k updates and leaves the floor only after
         # (measured, with the learning curves against OGBench's 1M-update numbers, in
         # reports/antmaze-cpu-calibration.md); giant and ultra are not calibrated and get large's.
