@@ -291,7 +291,12 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--curves", action="store_true", help="add a table per task of the score at every evaluation")
     rep.add_argument("--costs", action="store_true", help="add a table of what each cell cost (setup/train/eval time)")
     rep.add_argument("--tasks", help="comma-separated: report only these tasks (default: every task in the run dirs)")
-    rep.add_argument("--mode", default="final", choices=["final", "best"])
+    rep.add_argument(
+        "--mode",
+        default="final",
+        choices=["final", "best", "mean"],
+        help="a run's score: its final evaluation, its best one, or the mean over its evaluations (curve area)",
+    )
     rep.add_argument("--rows", default="task", choices=["task", "algo"])
     rep.add_argument(
         "--reference", help="published columns: 'paper' (the preset's paper) or a registered paper (e.g. ogbench)"

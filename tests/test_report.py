@@ -126,6 +126,17 @@ def test_final_and_best_modes(run_dir: Path) -> None:
         report.final_scores(rows, "last")
 
 
+def test_mean_mode_is_each_runs_mean_over_its_evaluations(run_dir: Path) -> None:
+    """--mode mean: the learning curve's normalised area; every row of a cell counts, its step is the last."""
+    mean = report.final_scores(load_results([run_dir]), "mean")
+    rdhrl = mean[(mean["task"] == MEDIUM) & (mean["algo"] == "rdhrl")]
+    assert list(rdhrl["score"]) == pytest.approx([63.75, 67.5, 71.25]) and set(rdhrl["step"]) == {1000}
+    failed = mean[(mean["task"] == ULTRA) & (mean["algo"] == "hiql") & (mean["seed"] == 2)]
+    assert failed["score"].item() == 99.0 and not failed["finished"].item()
+    text = report.render_report([run_dir], "markdown", mode="mean", stats=False)
+    assert "Score = mean over each run's evaluations" in text and "**67.5 ± 3.8** |" in text
+
+
 def test_rows_axis_algo_is_the_transpose(run_dir: Path) -> None:
     scores, failures = scores_of(run_dir), load_failures([run_dir])
     by_task = report.summary_table(scores, failures=failures)

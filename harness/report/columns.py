@@ -10,7 +10,7 @@ import pandas as pd
 from harness.errors import HarnessError
 from harness.registry import algorithms
 
-MODES = ("final", "best")
+MODES = ("final", "best", "mean")
 FORMATS = ("markdown", "latex", "csv")
 AXES = ("task", "algo")
 STATS = ("mean", "std", "n", "n_expected", "n_failed", "n_unfinished")

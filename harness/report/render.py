@@ -169,7 +169,11 @@ def to_csv(table: pd.DataFrame) -> str:
 
 def report_caption(scores: pd.DataFrame, mode: str, n_seeds: int) -> str:
     """What the table shows: score definition, statistics, bolding, profiles and run dirs."""
-    what = "final evaluation of each run" if mode == "final" else "best evaluation of each run over training"
+    what = {
+        "final": "final evaluation of each run",
+        "best": "best evaluation of each run over training",
+        "mean": "mean over each run's evaluations (its learning curve's normalised area)",
+    }[mode]
     profiles = sorted(scores["profile"].unique())
     mixed = " (mixed: the table combines profiles)" if len(profiles) > 1 else ""
     return (

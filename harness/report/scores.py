@@ -17,14 +17,20 @@ def final_scores(rows: pd.DataFrame, mode: str = "final") -> pd.DataFrame:
     """One score per cell (task, algo, overrides, seed) from `load_results` rows.
 
     mode "final": the row with final == True (a cell without one: its largest step); "best": the maximum
-    over the cell's evaluations (the earliest step reaching it). `finished` says whether the cell has a
-    final row. Columns: task, algo, overrides, seed, score, step, finished, suite, profile, run_dir.
+    over the cell's evaluations (the earliest step reaching it); "mean": the mean over the cell's
+    evaluations, i.e. the area under its learning curve over the evaluated span divided by that span
+    (evaluations are evenly spaced), which credits learning early; its step is the final one.
+    `finished` says whether the cell has a final row. Columns: task, algo, overrides, seed, score, step,
+    finished, suite, profile, run_dir.
     """
     _check(mode, MODES, "mode")
     rows = rows.assign(final=rows["final"].astype(bool))
     rows = rows.assign(finished=rows.groupby(CELL)["final"].transform("any").astype(bool))
-    by, ascending = (["final", "step"], [True, True]) if mode == "final" else (["score", "step"], [True, False])
+    by, ascending = (["score", "step"], [True, False]) if mode == "best" else (["final", "step"], [True, True])
     picked = rows.sort_values(by, ascending=ascending, kind="stable").groupby(CELL).tail(1)
+    if mode == "mean":
+        means = rows.groupby(CELL, as_index=False, dropna=False)["score"].mean()
+        picked = picked.drop(columns="score").merge(means, on=CELL, how="left")
     columns = [*CELL, "score", "step", "finished", "suite", "profile", "run_dir"]
     return picked[columns].sort_values(CELL).reset_index(drop=True)
 
