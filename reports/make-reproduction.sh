@@ -22,6 +22,12 @@ ABLATION_TASKS=${ABLATION_TASKS:-}
   echo
   $H report $MAIN --preset main --reference ogbench --curves --costs --plots $FIG/main
   echo
+  echo "## Main table, each run scored by the mean over its evaluations (\`--mode mean\`)"
+  echo
+  echo "The same runs; the score is the learning curve's normalised area, which credits learning early."
+  echo
+  $H report $MAIN --preset main --mode mean
+  echo
   echo "## RD-HGCBC against HGCBC"
   echo
   $H report $MAIN --preset hgcbc --plots $FIG/hgcbc
@@ -32,10 +38,15 @@ ABLATION_TASKS=${ABLATION_TASKS:-}
     $H report $ABLATION $MAIN --preset ablation --tasks "$ABLATION_TASKS" --curves --plots $FIG/ablation
   fi
   for RUN in $SWEEPS; do
-    echo
-    echo "## Sweep: $(basename $RUN)"
-    echo
-    $H report $RUN --preset sweep --plots $FIG/$(basename $RUN)
+    NAME=$(basename $RUN)
+    for ALGO in hiql rdhrl; do
+      if [ "$NAME" = sweep-waysteps ] || [ "$ALGO" = rdhrl ]; then
+        echo
+        echo "## Sweep: $NAME ($ALGO)"
+        echo
+        $H report $RUN --preset sweep:$ALGO --curves --plots $FIG/$NAME
+      fi
+    done
   done
 } > $OUT
 echo "wrote $OUT and $FIG/"
