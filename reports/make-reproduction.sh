@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Regenerates reports/reproduction-tables.md and reports/reproduction-figures/ (issue 14) from the
 # committed rows under reports/runs/. Each table's run commands are in its provenance lines; a run
-# dir that does not exist yet is left out. The rollout figures need checkpoints (not committed):
+# dir with no rows yet is left out. The rollout figures need checkpoints (not committed):
 # re-run a grid with its provenance command to make them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 H=.venv/bin/harness
 FIG=reports/reproduction-figures
 OUT=reports/reproduction-tables.md
-present() { for d in "$@"; do if [ -f "reports/runs/$d/manifest.json" ]; then printf 'reports/runs/%s ' "$d"; fi; done; }
+present() { for d in "$@"; do if [ -n "$(ls "reports/runs/$d/rows" 2>/dev/null)" ]; then printf 'reports/runs/%s ' "$d"; fi; done; }
 MAIN=$(present main-pointmaze main-antmaze-medium main-antmaze-large)
 ABLATION=$(present ablation)
 SWEEPS=$(present sweep-n-clusters sweep-fdi sweep-waysteps)
