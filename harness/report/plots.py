@@ -69,6 +69,8 @@ def plot_learning_curves(
             ax.plot(stats.index, stats["mean"], color=colors[key], label=display_label(key, names))
             ax.fill_between(stats.index, low, high, color=colors[key], alpha=0.2)
         ax.set(title=task, xlabel="training step", ylabel=value.removeprefix("metric/"))
+        if value == "score":
+            ax.set_ylim(-2.0, 102.0)  # the score's range, also where every run scores 0
         ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 25k, 1M: long step numbers do not overlap
         ax.legend(fontsize="small")
     return _save(fig, out_dir, filename)
