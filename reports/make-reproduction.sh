@@ -39,13 +39,13 @@ ABLATION_TASKS=${ABLATION_TASKS:-}
   fi
   for RUN in $SWEEPS; do
     NAME=$(basename $RUN)
-    for ALGO in hiql rdhrl; do
-      if [ "$NAME" = sweep-waysteps ] || [ "$ALGO" = rdhrl ]; then
-        echo
-        echo "## Sweep: $NAME ($ALGO)"
-        echo
-        $H report $RUN --preset sweep:$ALGO --curves --plots $FIG/$NAME
-      fi
+    ALGOS=rdhrl
+    if [ "$NAME" = sweep-waysteps ]; then ALGOS="hiql rdhrl"; fi  # waysteps sweeps both
+    for ALGO in $ALGOS; do
+      echo
+      echo "## Sweep: $NAME ($ALGO)"
+      echo
+      $H report $RUN --preset sweep:$ALGO --curves --plots $FIG/$NAME
     done
   done
 } > $OUT

@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
 
 import pandas as pd
 
 from harness.errors import HarnessError
 from harness.registry import algorithms
 
-MODES = ("final", "best", "mean")
+MODES = {  # a run's score, by --mode: what the table's caption says it is
+    "final": "final evaluation of each run",
+    "best": "best evaluation of each run over training",
+    "mean": "mean over each run's evaluations (its learning curve's normalised area)",
+}
 FORMATS = ("markdown", "latex", "csv")
 AXES = ("task", "algo")
 STATS = ("mean", "std", "n", "n_expected", "n_failed", "n_unfinished")
@@ -34,7 +38,7 @@ class _DisplayNames(Mapping[str, str]):
 DISPLAY_NAMES: Mapping[str, str] = _DisplayNames()
 
 
-def _check(value: str, valid: Sequence[str], what: str) -> None:
+def _check(value: str, valid: Collection[str], what: str) -> None:
     if value not in valid:
         raise HarnessError(f"unknown {what} {value!r}; valid choices: {', '.join(valid)}")
 

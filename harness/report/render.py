@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from harness.report.columns import DISPLAY_NAMES, display_label
+from harness.report.columns import DISPLAY_NAMES, MODES, display_label
 from harness.report.scores import _bold_cells
 
 
@@ -169,11 +169,7 @@ def to_csv(table: pd.DataFrame) -> str:
 
 def report_caption(scores: pd.DataFrame, mode: str, n_seeds: int) -> str:
     """What the table shows: score definition, statistics, bolding, profiles and run dirs."""
-    what = {
-        "final": "final evaluation of each run",
-        "best": "best evaluation of each run over training",
-        "mean": "mean over each run's evaluations (its learning curve's normalised area)",
-    }[mode]
+    what = MODES[mode]
     profiles = sorted(scores["profile"].unique())
     mixed = " (mixed: the table combines profiles)" if len(profiles) > 1 else ""
     return (
