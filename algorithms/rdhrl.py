@@ -180,9 +180,11 @@ def tre_tables(
     fdi = future_diversity_index(labels, episode_ends, n_clusters)
     mask = transition_region_mask(fdi, n_clusters, min_future_clusters)
     if not mask.any():
+        most = int(np.rint(fdi.max() * n_clusters)) + 2
         raise HarnessError(
-            f"TRE found no transition region (N={n_clusters}, min_future_clusters="
-            f"{min_future_clusters}); lower min_future_clusters or change n_clusters"
+            f"TRE found no transition region (N={n_clusters}, min_future_clusters={min_future_clusters}: "
+            f"no cluster has more than {most} future clusters); set min_future_clusters <= {most} "
+            "or change n_clusters"
         )
     skeleton = extract_skeletons(labels, mask, episode_ends)
     te_start = skeleton.entry_index[skeleton.has_next_entry[skeleton.entry_index]]

@@ -81,8 +81,8 @@ def test_tre_tables_on_the_toy() -> None:
 
 
 def test_tre_errors_are_one_line() -> None:
-    with pytest.raises(HarnessError, match="no transition region"):
-        rdhrl.tre_tables(TOY_LABELS, TOY_ENDS, 6, 4, waysteps=2)
+    with pytest.raises(HarnessError, match="no transition region .*more than 3 future clusters.*<= 3"):
+        rdhrl.tre_tables(TOY_LABELS, TOY_ENDS, 6, 4, waysteps=2)  # cluster 1 has the most futures: 3
     labels = np.array([0, 1, 2, 2, 0, 3, 2, 2, 1])  # Z = {2} (futures {2, 0, 1}), entered once per episode
     ends = np.zeros(9, dtype=bool)
     ends[[4, 8]] = True
