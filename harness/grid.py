@@ -111,12 +111,13 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def git_revision() -> str:
+def git_revision(root: Path = Path(__file__).resolve().parent.parent) -> str:
+    """HEAD of the checkout at `root`, "-dirty" if a tracked file outside reports/ differs from it."""
     try:
-        root = Path(__file__).resolve().parent.parent
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=5)
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
+            # reports/ holds documents and committed run dirs (a grid writing into one would mark itself dirty)
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)reports"],
             cwd=root,
             capture_output=True,
             text=True,

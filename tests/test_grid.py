@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from harness import grid
 from harness.results import load_failures, load_results
 
 TASKS = "pointmaze-medium-navigate,pointmaze-medium-stitch"
@@ -198,3 +199,21 @@ def test_sweep_axes_expand_cells() -> None:
     assert len(hiql) == 3 * 2 and len(cells) == 3 * 2 + 2
     assert {dict(c.overrides)["waysteps"] for c in hiql} == {"10", "25", "50"}
     assert len({c.cell_id for c in cells}) == len(cells)
+
+
+def test_git_revision_is_dirty_for_code_not_for_reports(tmp_path: Path) -> None:
+    def git(*args: str) -> None:
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True)
+
+    (tmp_path / "reports").mkdir()
+    (tmp_path / "code.py").write_text("a = 1\n")
+    (tmp_path / "reports" / "rows.json").write_text("{}\n")
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-q", "-m", "init")
+    clean = grid.git_revision(tmp_path)
+    assert len(clean) == 40 and not clean.endswith("-dirty")
+    (tmp_path / "reports" / "rows.json").write_text('{"step": 1}\n')  # a grid writing a committed run dir
+    assert grid.git_revision(tmp_path) == clean
+    (tmp_path / "code.py").write_text("a = 2\n")
+    assert grid.git_revision(tmp_path) == clean + "-dirty"

@@ -162,6 +162,9 @@ def test_sweep_columns_sort_numerically_and_take_table_8(tmp_path: Path) -> None
         "RD-HRL[n_clusters=100] (published) |"
     )
     assert "| 52.8 ± 2.2 | 72.9 ± 5.1 | 55.7 ± 2.8 |" in text and "(Table 8)" in text
+    curves = report.render_report([tmp_path / "run"], preset="sweep", stats=False, curves=True)
+    lines = [line.split(" | ")[0] for line in curves.splitlines() if line.startswith("| RD-HRL[")]
+    assert lines[-3:] == ["| RD-HRL[n_clusters=20]", "| RD-HRL[n_clusters=60]", "| RD-HRL[n_clusters=100]"]
 
 
 # -------------------------------------------------------------------------------------------- reference

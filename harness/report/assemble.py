@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 
 import pandas as pd
@@ -17,7 +17,8 @@ from harness.report.columns import (
     _check,
     _measured,
     _number,
-    column_key,
+    _ordered_keys,
+    _with_keys,
     display_label,
     parse_overrides,
 )
@@ -67,6 +68,15 @@ def check_metrics(rows: pd.DataFrame, metrics: Sequence[str]) -> None:
         raise HarnessError(f"no training metric {', '.join(missing)} in these rows; logged: {', '.join(known)}")
 
 
+def _columns_of_tasks(frame: pd.DataFrame, algos: Sequence[str]) -> Iterator[tuple[str, str, pd.DataFrame]]:
+    """(task, column key, its rows) for every task (sorted) and column, columns in the tables' order:
+    by `algos`, then each algorithm's overrides numerically (so N=100 comes after N=20)."""
+    keyed = _with_keys(frame)
+    for task, of_task in keyed.groupby("task", sort=True):
+        for key in _ordered_keys(of_task, algos):
+            yield task, key, of_task[of_task["key"] == key]
+
+
 def metrics_grid(
     rows: pd.DataFrame, algos: Sequence[str], metrics: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES
 ) -> tuple[str, list[str], list[list[str]]]:
@@ -75,7 +85,7 @@ def metrics_grid(
     check_metrics(rows, metrics)
     final = rows[rows["final"].astype(bool) & rows["algo"].isin(algos)]
     body = []
-    for (task, algo, overrides), group in final.groupby(["task", "algo", "overrides"], sort=True):
+    for task, key, group in _columns_of_tasks(final, algos):
         if group[[f"metric/{m}" for m in metrics]].isna().all().all():
             continue  # an algorithm that does not log these metrics
         cells = []
@@ -83,7 +93,7 @@ def metrics_grid(
             values = group[f"metric/{m}"].dropna()
             spread = values.std(ddof=1) if len(values) > 1 else 0.0
             cells.append("–" if values.empty else f"{values.mean():.3g} ± {spread:.2g}")
-        body.append([task, display_label(column_key(algo, overrides), names), str(len(group)), *cells])
+        body.append([task, display_label(key, names), str(len(group)), *cells])
     caption = "Training metrics at the final evaluation (mean of the last chunk of updates), mean ± std over seeds."
     return caption, ["task", "algorithm", "seeds", *metrics], body
 
@@ -109,12 +119,12 @@ def cost_grid(
     evaluation, and training updates/s."""
     final = rows[rows["final"].astype(bool) & rows["algo"].isin(algos)]
     body = []
-    for (task, algo, overrides), group in final.groupby(["task", "algo", "overrides"], sort=True):
+    for task, key, group in _columns_of_tasks(final, algos):
         mean = group[["wall_time_s", "time/setup_s", "time/train_s", "time/eval_s", "step"]].mean()
         body.append(
             [
                 task,
-                display_label(column_key(algo, overrides), names),
+                display_label(key, names),
                 str(len(group)),
                 f"{int(mean['step']):,}",
                 f"{mean['wall_time_s'] / 60:.1f}",
@@ -145,21 +155,22 @@ def curve_grids(
     """One (caption, header, body) per task: the score at every evaluation step, mean ± std over the seeds
     that reached that step (n=K where fewer than the column's seeds did; no std for one seed), a line per column."""
     shown = rows[rows["algo"].isin(algos)]
-    grids = []
-    for task, of_task in shown.groupby("task", sort=True):
-        steps = sorted(of_task["step"].unique())
-        body = []
-        for (algo, overrides), group in of_task.groupby(["algo", "overrides"], sort=False):
-            by_step = group.groupby("step")["score"]
-            mean, std, count = by_step.mean(), by_step.std(ddof=1), by_step.count()
-            full = count.max()
-            cells = [_curve_cell(mean, std, count, s, full) for s in steps]
-            body.append([display_label(column_key(algo, overrides), names), str(full), *cells])
-        order = {display_label(k, names): i for i, k in enumerate(algos)}
-        body.sort(key=lambda line: order.get(line[0], len(order)))
-        caption = f"{task}: score at each evaluation (updates), mean ± std over seeds."
-        grids.append((caption, ["algorithm", "seeds", *map(_steps_label, steps)], body))
-    return grids
+    steps = {task: sorted(of_task["step"].unique()) for task, of_task in shown.groupby("task")}
+    bodies: dict[str, list[list[str]]] = {task: [] for task in sorted(steps)}
+    for task, key, group in _columns_of_tasks(shown, algos):
+        by_step = group.groupby("step")["score"]
+        mean, std, count = by_step.mean(), by_step.std(ddof=1), by_step.count()
+        full = count.max()
+        cells = [_curve_cell(mean, std, count, s, full) for s in steps[task]]
+        bodies[task].append([display_label(key, names), str(full), *cells])
+    return [
+        (
+            f"{task}: score at each evaluation (updates), mean ± std over seeds.",
+            ["algorithm", "seeds", *map(_steps_label, steps[task])],
+            body,
+        )
+        for task, body in bodies.items()
+    ]
 
 
 def render_report(
