@@ -63,7 +63,7 @@ class Row:
     per_task: dict[str, float] = field(default_factory=dict)  # eval-task name -> score
     metrics: dict[str, float] = field(default_factory=dict)  # training metrics at that step
     wall_time_s: float = 0.0
-    timing: dict[str, float] = field(default_factory=dict)  # seconds so far in this process: setup, train, eval
+    timing: dict[str, float] = field(default_factory=dict)  # seconds so far, over resumes: setup, train, eval, save
 
     def to_json(self) -> dict[str, Any]:
         c = self.cell

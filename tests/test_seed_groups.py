@@ -100,11 +100,15 @@ def test_an_interrupted_group_resumes_and_never_rewrites_rows(
     (out / "done" / f"{cell(2).cell_id}.json").unlink()
     store.row_path(cell(2), 200).unlink()
     store.step_checkpoint_path(cell(2).cell_id, 200).unlink()
+    at_100 = json.loads(store.row_path(cell(2), 100).read_text())  # as if the first process ran for an hour
+    store.row_path(cell(2), 100).write_text(json.dumps({**at_100, "wall_time_s": 3600.0, "time/train_s": 3000.0}))
     kept = {p: p.read_bytes() for p in (out / "rows").glob("*/*.json")}
     run(out, [0, 2], medium_navigate)  # the grid groups the unfinished seeds
     assert all(store.is_done(cell(s)) for s in (0, 1, 2))
     assert all(p.read_bytes() == v for p, v in kept.items())  # rows written before are untouched
     assert_rows_close(rows(store, 2), first[2])  # seed 2 retrained from its step-100 checkpoint
+    at_200 = json.loads(store.row_path(cell(2), 200).read_text())
+    assert at_200["wall_time_s"] > 3600.0 and at_200["time/train_s"] > 3000.0  # times carry on over the resume
 
 
 def test_common_step_is_the_latest_every_seed_reached() -> None:

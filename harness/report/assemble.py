@@ -133,8 +133,9 @@ def cost_grid(
             ]
         )
     caption = (
-        "Cost per finished cell (mean over its cells): wall minutes from start to its last row; seconds of setup, "
-        "training (compile included) and evaluation; updates/s = updates / training seconds. Cells ran as the "
+        "Cost per finished cell (mean over its cells): wall minutes from start to its last row, summed over resumes; "
+        "seconds of setup, training (compile included) and evaluation; updates/s = updates / training seconds. "
+        "Cells ran as the "
         "grid placed them: cells running at the same time share the machine, and these figures include that."
     )
     header = ["task", "algorithm", "cells", "updates", "wall min", "setup s", "train s", "eval s", "updates/s"]
