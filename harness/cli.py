@@ -195,6 +195,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         plots_dir=Path(args.plots) if args.plots else None,
         metrics=_csv(args.metrics or ""),
         curves=args.curves,
+        goals=args.goals,
         costs=args.costs,
         tasks=_csv(args.tasks) if args.tasks else None,
     )
@@ -289,6 +290,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--metrics", help="comma-separated training metrics to tabulate (e.g. ti_error,ti_beats_stay)")
     rep.add_argument("--curves", action="store_true", help="add a table per task of the score at every evaluation")
+    rep.add_argument(
+        "--goals", action="store_true", help="add a table per task of each evaluation goal's success at the end"
+    )
     rep.add_argument("--costs", action="store_true", help="add a table of what each cell cost (setup/train/eval time)")
     rep.add_argument("--tasks", help="comma-separated: report only these tasks (default: every task in the run dirs)")
     rep.add_argument(

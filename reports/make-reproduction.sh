@@ -20,7 +20,7 @@ ABLATION_TASKS=${ABLATION_TASKS:-}
   echo
   echo "## Main table"
   echo
-  $H report $MAIN --preset main --reference ogbench --curves --costs --plots $FIG/main
+  $H report $MAIN --preset main --reference ogbench --curves --goals --costs --plots $FIG/main
   echo
   echo "## Main table, each run scored by the mean over its evaluations (\`--mode mean\`)"
   echo
@@ -35,7 +35,7 @@ ABLATION_TASKS=${ABLATION_TASKS:-}
     echo
     echo "## Ablation table"
     echo
-    $H report $ABLATION $MAIN --preset ablation --tasks "$ABLATION_TASKS" --curves --plots $FIG/ablation
+    $H report $ABLATION $MAIN --preset ablation --tasks "$ABLATION_TASKS" --curves --goals --plots $FIG/ablation
   fi
   for RUN in $SWEEPS; do
     NAME=$(basename $RUN)
@@ -45,7 +45,7 @@ ABLATION_TASKS=${ABLATION_TASKS:-}
       echo
       echo "## Sweep: $NAME ($ALGO)"
       echo
-      $H report $RUN --preset sweep:$ALGO --curves --plots $FIG/$NAME
+      $H report $RUN --preset sweep:$ALGO --curves --goals --plots $FIG/$NAME
     done
   done
 } > $OUT

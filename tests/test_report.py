@@ -220,6 +220,20 @@ def test_curves_table_has_every_evaluation_step(run_dir: Path) -> None:
     assert "(n=2)" in text  # ultra: HIQL's seed 2 failed after its evaluation at 500
 
 
+def test_goals_table_shows_each_evaluation_goal_per_seed(tmp_path: Path) -> None:
+    """--goals: at the final evaluation, each goal's mean over seeds and each seed's value, in seed order."""
+    store = ResultsStore(tmp_path / "run")
+    store.write_manifest({})
+    for seed, (one, two) in enumerate(((100.0, 0.0), (60.0, 30.0))):
+        cell = Cell("pointmaze", MEDIUM, "hiql", seed, "smoke")
+        store.write_row(Row(cell, 500, 0.0, False, per_task={"task1": 0.0, "task2": 0.0}))  # not final: unused
+        store.write_row(Row(cell, 1000, (one + two) / 2, True, per_task={"task1": one, "task2": two}))
+    text = report.render_report([tmp_path / "run"], preset="main", stats=False, goals=True)
+    assert f"{MEDIUM}: success (%) on each evaluation goal at the final evaluation" in text
+    assert "| algorithm | seeds | task1 | task2 |" in text
+    assert "| HIQL | 2 | 80 (100 / 60) | 15 (0 / 30) |" in text
+
+
 def test_tasks_keeps_only_those_tasks(run_dir: Path) -> None:
     text = report.render_report([run_dir], tasks=[ULTRA], stats=False)
     assert ULTRA in text and MEDIUM not in text

@@ -111,6 +111,28 @@ def _steps_label(step: int) -> str:
     return f"{step // 1000}k" if step % 1000 == 0 and step >= 1000 else str(step)
 
 
+def goal_grids(
+    rows: pd.DataFrame, algos: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES
+) -> list[tuple[str, list[str], list[list[str]]]]:
+    """One (caption, header, body) per task: each evaluation goal's success at the final evaluation,
+    the mean over seeds and each seed's value (seed order), a line per column: which goals a method solves."""
+    final = rows[rows["final"].astype(bool) & rows["algo"].isin(algos)]
+    goals = {
+        task: [c for c in sorted(of_task.columns) if c.startswith("task/") and of_task[c].notna().any()]
+        for task, of_task in final.groupby("task")
+    }
+    bodies: dict[str, list[list[str]]] = {task: [] for task in sorted(goals)}
+    for task, key, group in _columns_of_tasks(final, algos):
+        seeds = group.sort_values("seed")
+        cells = [f"{seeds[g].mean():.0f} ({' / '.join(f'{v:.0f}' for v in seeds[g])})" for g in goals[task]]
+        bodies[task].append([display_label(key, names), str(len(seeds)), *cells])
+    caption = "{}: success (%) on each evaluation goal at the final evaluation, mean over seeds (each seed's)."
+    return [
+        (caption.format(task), ["algorithm", "seeds", *(g.removeprefix("task/") for g in goals[task])], body)
+        for task, body in bodies.items()
+    ]
+
+
 def cost_grid(
     rows: pd.DataFrame, algos: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES
 ) -> tuple[str, list[str], list[list[str]]]:
@@ -190,6 +212,7 @@ def render_report(
     curves: bool = False,
     costs: bool = False,
     tasks: Sequence[str] | None = None,
+    goals: bool = False,
 ) -> str:
     """The report of run dirs: the preset's table (+ published columns with `reference`: "paper" for
     the preset's own paper, or a registered paper's name such as "ogbench"), and for
@@ -199,7 +222,8 @@ def render_report(
     columns are one algorithm's overrides); `columns` replaces the preset's algorithms and their order;
     `names` maps algorithms to shown names (default: their `display_name`);
     `metrics` adds a table of those logged training metrics at the final evaluation; `curves` a table per task
-    of the score at every evaluation step; `costs` a table of what each cell cost (time per phase);
+    of the score at every evaluation step; `goals` a table per task of each evaluation goal's final success;
+    `costs` a table of what each cell cost (time per phase);
     `tasks` keeps only those tasks' rows.
     csv returns the table only. Raises HarnessError for no results, an unknown preset, format or mode."""
     _check(fmt, FORMATS, "format")
@@ -236,6 +260,7 @@ def render_report(
     if fmt != "csv":
         grids += [metrics_grid(rows, algos, metrics, names)] if metrics else []
         grids += curve_grids(rows, algos, names) if curves else []
+        grids += goal_grids(rows, algos, names) if goals else []
         grids += [cost_grid(rows, algos, names)] if costs else []
     written: list[Path] = []
     if plots_dir is not None:
