@@ -12,7 +12,7 @@ present() { for d in "$@"; do if [ -n "$(ls "reports/runs/$d/rows" 2>/dev/null)"
 MAIN=$(present main-pointmaze main-antmaze-medium main-antmaze-large)
 ABLATION=$(present ablation)
 SWEEPS=$(present sweep-n-clusters sweep-fdi sweep-waysteps)
-ABLATION_TASKS=${ABLATION_TASKS:-}
+ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}  # reproduction.md: the two with RD-HRL's largest lead
 {
   echo "# Reproduction tables"
   echo
