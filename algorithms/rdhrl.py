@@ -92,6 +92,7 @@ from algorithms.common.transition_regions import (
     cluster_states,
     extract_skeletons,
     far_region_entries,
+    future_cluster_counts,
     future_diversity_index,
     plot_regions,
     region_medoids,
@@ -180,7 +181,7 @@ def tre_tables(
     fdi = future_diversity_index(labels, episode_ends, n_clusters)
     mask = transition_region_mask(fdi, n_clusters, min_future_clusters)
     if not mask.any():
-        most = int(np.rint(fdi.max() * n_clusters)) + 2
+        most = int(future_cluster_counts(fdi, n_clusters).max())
         raise HarnessError(
             f"TRE found no transition region (N={n_clusters}, min_future_clusters={min_future_clusters}: "
             f"no cluster has more than {most} future clusters); set min_future_clusters <= {most} "
@@ -272,7 +273,7 @@ def describe_prepared(prepared: Prepared, config: RDHRLConfig) -> str:
     """One paragraph on TRE's output: N, |Z|, the FDI histogram, entries and TI target coverage."""
     info, tables = prepared.info, prepared.tables
     n = info["n_clusters"]
-    counts = np.rint(np.asarray(info["fdi"]) * n + 2).astype(int)
+    counts = future_cluster_counts(info["fdi"], n)
     hist = ", ".join(f"{k}: {v}" for k, v in zip(*np.unique(counts, return_counts=True)))
     lines = [
         f"N = {n} clusters, |Z| = {info['n_regions']} transition regions (FDI*N+2 >= {config.min_future_clusters})",

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import time
 import traceback
@@ -127,13 +126,6 @@ def seed_states(state: Any, key: jax.Array, grouped: bool) -> list[tuple[Any, np
     return [(seed_slice(state, i), key[i]) for i in range(len(key))] if grouped else [(state, key)]
 
 
-def times_at(store: ResultsStore, cell: Cell, step: int) -> tuple[dict[str, float], float]:
-    """The seconds per phase and the wall seconds a cell's row at `step` records (a seed group shares them)."""
-    row = json.loads(store.row_path(cell, step).read_text())
-    phases = {k.removeprefix("time/").removesuffix("_s"): v for k, v in row.items() if k.startswith("time/")}
-    return phases, row.get("wall_time_s", 0.0)
-
-
 def save_evaluation(store: ResultsStore, row: Row, state: Any, key: jax.Array) -> None:
     """One seed's row and checkpoints at an evaluation step. The row and the step's checkpoint are
     written once (a resumed seed keeps the ones it wrote first); the latest checkpoint follows."""
@@ -167,7 +159,7 @@ def run_group(
         # save = rows and checkpoints (a row carries the figures up to the evaluation before it).
         timing, clock = {"setup": time.time() - started, "train": 0.0, "eval": 0.0, "save": 0.0}, time.time()
         # resumed: each seed's times carry on from its row at the checkpoint, so a row holds the cell's whole cost
-        carried = {c.cell_id: times_at(store, c, step) if step else ({}, 0.0) for c in cells}
+        carried = {c.cell_id: store.row_times(c, step) if step else ({}, 0.0) for c in cells}
         last: dict[str, dict[str, Any]] = {}
         for eval_step in [s for s in budget.eval_steps() if s > step]:
             state, key, metrics, diverged = trainer.run_seeds(state, key, step, eval_step - step)

@@ -103,6 +103,12 @@ class ResultsStore:
         if not path.exists():
             _write_json(path, row.to_json())
 
+    def row_times(self, cell: Cell, step: int) -> tuple[dict[str, float], float]:
+        """The seconds per phase (`Row.timing`) and the wall seconds of a cell's row at `step`."""
+        row = json.loads(self.row_path(cell, step).read_text())
+        phases = {k.removeprefix("time/").removesuffix("_s"): v for k, v in row.items() if k.startswith("time/")}
+        return phases, row.get("wall_time_s", 0.0)
+
     def written_steps(self, cell: Cell) -> set[int]:
         d = self.root / "rows" / cell.cell_id
         return {int(p.stem) for p in d.glob("*.json")} if d.exists() else set()

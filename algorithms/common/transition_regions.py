@@ -87,6 +87,11 @@ def future_diversity_index(labels: np.ndarray, episode_ends: np.ndarray, n_clust
     return (successor_counts - 2) / n_clusters
 
 
+def future_cluster_counts(fdi: np.ndarray, n_clusters: int) -> np.ndarray:
+    """FDI(c) * N + 2: the number of distinct future clusters of each cluster (Eq. 6 inverted)."""
+    return np.rint(np.asarray(fdi) * n_clusters).astype(np.int64) + 2
+
+
 def transition_region_mask(fdi: np.ndarray, n_clusters: int, min_future_clusters: int = 3) -> np.ndarray:
     """Z = {c : FDI(c) * N + 2 >= min_future_clusters}, a (N,) bool mask over cluster ids.
 
@@ -96,8 +101,7 @@ def transition_region_mask(fdi: np.ndarray, n_clusters: int, min_future_clusters
     fdi = np.asarray(fdi)
     if fdi.shape != (n_clusters,):
         raise ValueError(f"fdi has shape {fdi.shape}, expected ({n_clusters},)")
-    future_clusters = np.rint(fdi * n_clusters).astype(np.int64) + 2
-    return future_clusters >= min_future_clusters
+    return future_cluster_counts(fdi, n_clusters) >= min_future_clusters
 
 
 def third_difference_elbow(candidates: Sequence[int], wcss: np.ndarray) -> int:

@@ -157,8 +157,8 @@ def cost_grid(
     caption = (
         "Cost per finished cell (mean over its cells): wall minutes from start to its last row, summed over resumes; "
         "seconds of setup, training (compile included) and evaluation; updates/s = updates / training seconds. "
-        "Cells ran as the "
-        "grid placed them: cells running at the same time share the machine, and these figures include that."
+        "Cells ran as the grid placed them: cells running at the same time share the machine, and these figures "
+        "include that."
     )
     header = ["task", "algorithm", "cells", "updates", "wall min", "setup s", "train s", "eval s", "updates/s"]
     return caption, header, body
