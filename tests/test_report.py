@@ -373,6 +373,9 @@ def test_plots_are_written(run_dir: Path, tmp_path: Path) -> None:
     names = {"learning_curves", "per_task", "aggregate"}
     assert {p.name for p in (tmp_path / "plots").iterdir()} == {f"{n}.{e}" for n in names for e in ("png", "pdf")}
     assert "Plots: " in text
+    first = {p.name: p.read_bytes() for p in (tmp_path / "plots").iterdir()}
+    report.render_report([run_dir], reps=100, plots_dir=tmp_path / "plots")
+    assert {p.name: p.read_bytes() for p in (tmp_path / "plots").iterdir()} == first  # regenerated: same bytes
     sweep = report.plot_sweep(
         pd.DataFrame(
             {

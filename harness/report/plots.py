@@ -29,8 +29,9 @@ def _save(fig: Figure, out_dir: Path | str, name: str) -> list[Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / f"{name}.{ext}" for ext in ("png", "pdf")]
-    for path in paths:
-        fig.savefig(path, bbox_inches="tight")
+    for path in paths:  # no creation date in the PDF: a regenerated figure is byte-identical
+        metadata = {"CreationDate": None} if path.suffix == ".pdf" else None
+        fig.savefig(path, bbox_inches="tight", metadata=metadata)
     return paths
 
 
