@@ -24,6 +24,8 @@ from harness.report.columns import (
 )
 from harness.report.scores import _task_rows
 
+SCORE_AXIS = (-2.0, 102.0)  # the score's range, with room to see a line where every run scores 0 or 100
+
 
 def _save(fig: Figure, out_dir: Path | str, name: str) -> list[Path]:
     out = Path(out_dir)
@@ -71,7 +73,7 @@ def plot_learning_curves(
             ax.fill_between(stats.index, low, high, color=colors[key], alpha=0.2)
         ax.set(title=task, xlabel="training step", ylabel=value.removeprefix("metric/"))
         if value == "score":
-            ax.set_ylim(-2.0, 102.0)  # the score's range, also where every run scores 0
+            ax.set_ylim(*SCORE_AXIS)
         ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 25k, 1M: long step numbers do not overlap
         ax.legend(fontsize="small")
     return _save(fig, out_dir, filename)
@@ -141,6 +143,7 @@ def plot_sweep(
     for task, sub in mine.groupby("task"):
         stats = sub.groupby("value")["score"].agg(["mean", "std"])
         ax.errorbar(stats.index, stats["mean"], yerr=stats["std"].fillna(0.0), marker="o", capsize=3, label=task)
-    ax.set(xlabel=key, ylabel="score", title=names.get(algo, algo))
+    ax.set(xlabel=key, ylabel="score", title=names.get(algo, algo), ylim=SCORE_AXIS)
+    ax.set_xticks(sorted(mine["value"].unique()))  # the swept values, not fractions between them
     ax.legend(fontsize="small")
     return _save(fig, out_dir, f"sweep_{algo}_{key}")
