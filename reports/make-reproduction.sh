@@ -35,7 +35,7 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
     echo
     echo "## Ablation table"
     echo
-    $H report $ABLATION $MAIN --preset ablation --tasks "$ABLATION_TASKS" --curves --goals --plots $FIG/ablation
+    $H report $ABLATION $MAIN --preset ablation --tasks "$ABLATION_TASKS" --curves --goals --costs --plots $FIG/ablation
   fi
   for RUN in $SWEEPS; do
     NAME=$(basename $RUN)
