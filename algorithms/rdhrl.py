@@ -45,6 +45,10 @@ has the measurements behind the defaults):
     the region the agent last entered. direct_goal_steps > 0 restores a V-based near-goal switch.
 
 Other choices where the paper is silent:
+  * TRE's K-Means features (`cluster_features`, Eq. 5 says "states"): "goal" (default) = the suite's
+    goal dims, i.e. x-y on pointmaze but the whole 29-D state on antmaze (full-state goals), where
+    K-Means then splits by joint configuration and a trajectory "enters" a new block every few
+    steps; "xy" = the agent's position (dims 0-1 of a maze observation), blocks that are places.
   * TE start states s_{t1}: region ENTRY steps that have a next entry on their own trajectory
     (uniform over them); s_{t2} a uniform entry state of z_{i+1} = c_{s_{t2'}} from any trajectory.
   * TE goals: HIQL's value-goal mixture relative to t1 (current / geometric future / random).
@@ -107,6 +111,7 @@ TI_TEMPERATURE_CAP = 1e4  # cap on beta^d (Eq. 10) so beta > 1 and long d cannot
 TI_TARGETS = ("next-entry", "region-h", "2H")
 TI_HEADS = ("absolute", "residual", "categorical")
 TI_WEIGHTINGS = ("beta-d", "per-step")
+CLUSTER_FEATURES = ("goal", "full", "xy")
 
 
 @dataclass(frozen=True)
@@ -115,7 +120,7 @@ class RDHRLConfig(hiql.HierarchicalConfig):
     n_clusters: int | None = 60  # N; None = automatic (App. C, third difference of WCSS)
     n_clusters_candidates: tuple[int, ...] = (10, 20, 30, 40, 50, 60, 70, 80, 90, 100)
     min_future_clusters: int = 3  # Z = {c : FDI(c) * N + 2 >= this}; 3 is the paper's FDI > 0
-    cluster_features: str = "goal"  # "goal" = dataset.goals(obs) (the suite's goal dims); "full"
+    cluster_features: str = "goal"  # "goal": the suite's goal dims; "full": all dims; "xy": a maze agent's position
     tre_seed: int = 0
     # TE (Eq. 8-9) and TI (Eq. 10)
     te_hidden_dims: tuple[int, ...] = (512, 512, 512)
@@ -142,9 +147,8 @@ class RDHRLConfig(hiql.HierarchicalConfig):
 
 
 def validate(cfg: RDHRLConfig) -> None:
-    if cfg.cluster_features not in ("goal", "full"):
-        raise HarnessError(f"cluster_features must be 'goal' or 'full', got {cfg.cluster_features!r}")
     for name, value, valid in (
+        ("cluster_features", cfg.cluster_features, CLUSTER_FEATURES),
         ("ti_target", cfg.ti_target, TI_TARGETS),
         ("ti_head", cfg.ti_head, TI_HEADS),
         ("ti_weighting", cfg.ti_weighting, TI_WEIGHTINGS),
@@ -221,11 +225,25 @@ def tre_tables(
     return tables, info, skeleton
 
 
+def cluster_dims(dataset: GoalDataset, config: RDHRLConfig) -> list[int]:
+    """The observation dims K-Means (Eq. 5) sees. "goal": the suite's goal dims (all where goals are
+    full states, as on antmaze); "full": all; "xy": dims 0-1, the agent's position in the maze suites
+    (point and ant observations both start with it), so blocks are places, not joint configurations."""
+    if config.cluster_features == "xy":
+        if "maze_map" not in dataset.meta:
+            raise HarnessError("cluster_features='xy' needs a maze dataset (dims 0-1 = the agent's x-y); use 'goal'")
+        return [0, 1]
+    if config.cluster_features == "goal" and dataset.goal_dims is not None:
+        return list(dataset.goal_dims)
+    return list(range(dataset.obs_dim))
+
+
 def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
     """TRE: features -> K-Means (Eq. 5, N fixed or by App. C) -> FDI (Eq. 6) -> Z -> skeletons,
     plus each region's representative entry state (the categorical TI's g^TI for that region)."""
     obs = dataset.observations
-    features = dataset.goals(obs) if config.cluster_features == "goal" else obs
+    dims = cluster_dims(dataset, config)
+    features = obs[:, dims]
     auto = {}
     n = config.n_clusters
     if n is None:
@@ -242,6 +260,7 @@ def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
         **auto,
         "region_states": obs[medoids].astype(np.float32),
         "goal_dims": goal_dims,
+        "cluster_dims": dims,
         "cluster_centers": clustering.centers.astype(np.float32),
         "region_class": tables["region_class"],
     }
@@ -317,6 +336,7 @@ def state_networks(state: AgentState) -> RDNets:
 def init(key: jax.Array, spec: Spec, config: RDHRLConfig) -> AgentState:
     region_states = jnp.asarray(spec.prepared.get("region_states", np.zeros((0, spec.obs_dim))), jnp.float32)
     goal_dims = jnp.asarray(spec.prepared.get("goal_dims", range(spec.obs_dim)), jnp.int32)
+    dims = jnp.asarray(spec.prepared.get("cluster_dims", goal_dims), jnp.int32)
     nets = networks(config, spec.obs_dim, spec.action_dim, region_states.shape[0])
     k_hier, k_te, k_ti = jax.random.split(key, 3)
     params = hiql.init_params(k_hier, nets.hier, spec.obs_dim, spec.action_dim, config)
@@ -327,9 +347,8 @@ def init(key: jax.Array, spec: Spec, config: RDHRLConfig) -> AgentState:
     constants = {
         "region_states": region_states,
         "goal_dims": goal_dims,
-        "cluster_centers": jnp.asarray(
-            spec.prepared.get("cluster_centers", np.zeros((0, len(goal_dims)))), jnp.float32
-        ),
+        "cluster_dims": dims,
+        "cluster_centers": jnp.asarray(spec.prepared.get("cluster_centers", np.zeros((0, len(dims)))), jnp.float32),
         "region_class": jnp.asarray(spec.prepared.get("region_class", np.zeros(0)), jnp.int32),
     }
     return new_state(params, ["value", "te"], config.lr, config, spec.obs_dim, spec.action_dim, constants=constants)
@@ -645,7 +664,7 @@ def act_init(state: AgentState, obs: jax.Array, goal: jax.Array) -> dict[str, ja
 
 def region_of(state: AgentState, obs: jax.Array) -> jax.Array:
     """The region class of each observation's nearest cluster centre (Eq. 5), -1 outside Z."""
-    features = obs[..., state.constants["goal_dims"]] if state.config.cluster_features == "goal" else obs
+    features = obs[..., state.constants["cluster_dims"]]
     centers = state.constants["cluster_centers"]
     cluster = jnp.argmin(jnp.square(features[..., None, :] - centers).sum(-1), axis=-1)
     return state.constants["region_class"][cluster]

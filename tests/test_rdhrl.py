@@ -117,6 +117,22 @@ def test_prepare_chooses_n_automatically(smoke_data) -> None:
     assert len(prep.info["wcss"]) == 4 and prep.info["n_clusters_candidates"] == [4, 8, 12, 16]
 
 
+def test_cluster_features_choose_the_dims_k_means_sees() -> None:
+    obs = np.zeros((4, 5), np.float32)
+    ends = np.array([False, False, False, True])
+    ant = GoalDataset(obs, np.zeros((4, 2)), obs, ends, None, meta={"maze_map": [[0]]})  # full-state goals
+    point = GoalDataset(obs, np.zeros((4, 2)), obs, ends, (0, 1))  # no maze
+    assert rdhrl.cluster_dims(ant, config("rdhrl")) == [0, 1, 2, 3, 4]  # "goal": all, as goals are full states
+    assert rdhrl.cluster_dims(ant, config("rdhrl", cluster_features="xy")) == [0, 1]
+    assert rdhrl.cluster_dims(point, config("rdhrl")) == [0, 1]
+    assert rdhrl.cluster_dims(point, config("rdhrl", cluster_features="full")) == [0, 1, 2, 3, 4]
+    with pytest.raises(HarnessError, match="needs a maze dataset") as exc:
+        rdhrl.cluster_dims(point, config("rdhrl", cluster_features="xy"))
+    assert "\n" not in str(exc.value)
+    with pytest.raises(HarnessError, match="cluster_features must be one of goal, full, xy"):
+        config("rdhrl", cluster_features="pos")
+
+
 # ---------------------------------------------------------------- TE batches (Eq. 8-9)
 
 
