@@ -81,7 +81,9 @@ TASKS = D4RL_TASKS + GENERATED.tasks
 # Generated tasks: OGBench's HIQL settings for its antmaze datasets (impls/hyperparameters.sh): AWR
 # temperatures 3 / 3, high-level goals half random on stitch (none on navigate), discount 0.995 on
 # giant (and on ultra, the same size). RD-HRL's TRE as on the point mazes (the same data protocol
-# walks every corridor both ways; see suites/pointmaze.py).
+# walks every corridor both ways; see suites/pointmaze.py), on the ant's x-y as there
+# (cluster_features="xy"): goals here are full states, and K-Means on all 29 dims splits by joint
+# configuration, not by place (reports/reproduction.md, the antmaze-medium diagnosis).
 GENERATED_SETTINGS: SettingsTable = (
     ("antmaze-*-navigate", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
     ("antmaze-*-stitch", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
@@ -91,7 +93,7 @@ GENERATED_SETTINGS: SettingsTable = (
     ("antmaze-ultra-navigate", "hierarchical", {"discount": 0.995}),
     ("antmaze-ultra-stitch", "hierarchical", {"discount": 0.995}),
     *(
-        (f"antmaze-{maze}-{kind}", "rdhrl", {"n_clusters": n, "min_future_clusters": 4})
+        (f"antmaze-{maze}-{kind}", "rdhrl", {"n_clusters": n, "min_future_clusters": 4, "cluster_features": "xy"})
         for maze, n in locomaze.RDHRL_MAZE_TRE.items()
         for kind in locomaze.DATASET_TYPES
     ),

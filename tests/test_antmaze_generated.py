@@ -156,6 +156,7 @@ def test_generated_task_settings_reach_the_whole_family() -> None:
     assert (hiql.low_alpha, hiql.high_alpha, hiql.high_p_randomgoal, hiql.waysteps) == (3.0, 3.0, 0.0, 25)
     rdhrl = registry.get_algorithm("rdhrl").config("cpu", A.SUITE.algo_overrides("antmaze-giant-stitch", "rdhrl"))
     assert (rdhrl.n_clusters, rdhrl.min_future_clusters, rdhrl.discount) == (66, 4, 0.995)
+    assert rdhrl.cluster_features == "xy"  # K-Means on the ant's position, not its joints
 
 
 def test_cpu_budget_is_per_maze_and_the_command_line_overrides_it() -> None:
