@@ -37,6 +37,12 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
     echo
     $H report $ABLATION $MAIN --preset ablation --tasks "$ABLATION_TASKS" --curves --goals --costs --plots $FIG/ablation
   fi
+  if [ -n "$(present sweep-antmaze-cluster-features)" ]; then
+    echo
+    echo "## Diagnosis: TRE's K-Means features on antmaze-medium (RD-HRL, cluster_features goal = default, and xy)"
+    echo
+    $H report reports/runs/sweep-antmaze-cluster-features reports/runs/main-antmaze-medium --preset sweep:rdhrl --curves --goals --plots $FIG/sweep-antmaze-cluster-features
+  fi
   for RUN in $SWEEPS; do
     NAME=$(basename $RUN)
     ALGOS=rdhrl
