@@ -39,7 +39,7 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
   fi
   if [ -n "$(present sweep-antmaze-cluster-features)" ]; then
     echo
-    echo "## Diagnosis: TRE's K-Means features on antmaze-medium (RD-HRL, cluster_features goal = default, and xy)"
+    echo "## Diagnosis: TRE's K-Means features on antmaze-medium (RD-HRL, cluster_features goal, the default until 2262056, and xy)"
     echo
     $H report reports/runs/sweep-antmaze-cluster-features reports/runs/main-antmaze-medium --preset sweep:rdhrl --curves --goals --plots $FIG/sweep-antmaze-cluster-features
   fi
@@ -48,6 +48,7 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
     ALGOS=rdhrl
     if [ "$NAME" = sweep-waysteps ]; then ALGOS="hiql rdhrl"; fi  # waysteps sweeps both
     for ALGO in $ALGOS; do
+      if ! ls "$RUN/rows" | grep -q "__${ALGO}__"; then continue; fi  # a sweep still running: only its algorithms with rows
       echo
       echo "## Sweep: $NAME ($ALGO)"
       echo
