@@ -233,9 +233,7 @@ def cluster_dims(dataset: GoalDataset, config: RDHRLConfig) -> list[int]:
         if "maze_map" not in dataset.meta:
             raise HarnessError("cluster_features='xy' needs a maze dataset (dims 0-1 = the agent's x-y); use 'goal'")
         return [0, 1]
-    if config.cluster_features == "goal" and dataset.goal_dims is not None:
-        return list(dataset.goal_dims)
-    return list(range(dataset.obs_dim))
+    return dataset.goal_index.tolist() if config.cluster_features == "goal" else list(range(dataset.obs_dim))
 
 
 def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
@@ -254,7 +252,7 @@ def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
         clustering.labels, dataset.episode_ends, n, config.min_future_clusters, config.waysteps
     )
     medoids = region_medoids(features, skeleton, np.asarray(info["regions"]))
-    goal_dims = list(dataset.goal_dims) if dataset.goal_dims is not None else list(range(dataset.obs_dim))
+    goal_dims = dataset.goal_index.tolist()
     info = {
         **info,
         **auto,
