@@ -186,7 +186,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from harness.report import render_report
 
     text = render_report(
-        [Path(d) for d in args.dirs],
+        args.dirs,
         fmt=args.format,
         preset=args.preset,
         mode=args.mode,
@@ -283,7 +283,11 @@ def build_parser() -> argparse.ArgumentParser:
     ro.set_defaults(func=cmd_rollouts)
 
     rep = sub.add_parser("report", help="tables (Markdown/LaTeX/CSV), statistics and plots from run dirs")
-    rep.add_argument("dirs", nargs="+")
+    rep.add_argument(
+        "dirs",
+        nargs="+",
+        help="run dirs; DIR:ALGO,ALGO takes only those algorithms' cells from DIR (a cell may come from one dir)",
+    )
     rep.add_argument("--format", default="markdown", choices=["markdown", "latex", "csv"])
     rep.add_argument(
         "--preset", default="main", help="a preset of a registered paper (harness.papers); NAME:ALGO for a sweep preset"

@@ -158,26 +158,69 @@ def _read_rows(root: Path) -> Iterable[dict[str, Any]]:
         yield row
 
 
-def load_results(dirs: Iterable[Path]) -> pd.DataFrame:
-    """All evaluation rows of one or more run directories, one row per (cell, step)."""
+@dataclass(frozen=True)
+class RunSource:
+    """A run dir to read, and which algorithms' cells to take from it (None: all)."""
+
+    path: Path
+    algos: frozenset[str] | None = None
+
+    def __str__(self) -> str:
+        return f"{self.path}:{','.join(sorted(self.algos))}" if self.algos else str(self.path)
+
+    def keeps(self, algo: str) -> bool:
+        return self.algos is None or algo in self.algos
+
+
+def run_source(arg: str | Path | RunSource) -> RunSource:
+    """`DIR`, or `DIR:ALGO,ALGO` to take only those algorithms' cells from DIR (e.g. to leave out cells
+    that another run dir reran at a newer default)."""
+    if isinstance(arg, RunSource):
+        return arg
+    path, sep, algos = str(arg).rpartition(":")
+    if not sep or not algos or "/" in algos:
+        return RunSource(Path(arg))
+    return RunSource(Path(path), frozenset(a.strip() for a in algos.split(",") if a.strip()))
+
+
+def _check_run_dir(d: Path) -> None:
+    if not (d / "rows").exists() and not (d / "manifest.json").exists():
+        raise HarnessError(
+            f"{d} is not a run directory (no manifest.json or rows/); pass a `harness run` --out directory"
+        )
+
+
+def _check_one_source_per_cell(frame: pd.DataFrame) -> None:
+    """A cell with rows in two run dirs would be scored from both (best-of-two, or pooled curves)."""
+    dirs = frame.groupby("cell_id")["run_dir"].unique()
+    shared = dirs[dirs.map(len) > 1]
+    if len(shared):
+        raise HarnessError(
+            f"cell {shared.index[0]} has rows in {' and '.join(shared.iloc[0])} ({len(shared)} cells in more than one "
+            "run dir); report one copy, e.g. DIR:ALGO,ALGO takes only those algorithms' cells from DIR"
+        )
+
+
+def load_results(dirs: Iterable[Path | str | RunSource]) -> pd.DataFrame:
+    """All evaluation rows of one or more run directories (`run_source` arguments), one row per
+    (cell, step); a cell may come from one run dir only."""
     rows = []
-    for d in map(Path, dirs):
-        if not (d / "rows").exists() and not (d / "manifest.json").exists():
-            raise HarnessError(
-                f"{d} is not a run directory (no manifest.json or rows/); pass a `harness run` --out directory"
-            )
-        rows.extend(_read_rows(d))
+    for source in map(run_source, dirs):
+        _check_run_dir(source.path)
+        rows.extend(row for row in _read_rows(source.path) if source.keeps(row["algo"]))
     frame = pd.DataFrame(rows)
     if frame.empty:
-        frame = pd.DataFrame(columns=[*ROW_COLUMNS, "run_dir"])
+        return pd.DataFrame(columns=[*ROW_COLUMNS, "run_dir"])
+    _check_one_source_per_cell(frame)
     return frame
 
 
-def load_failures(dirs: Iterable[Path]) -> pd.DataFrame:
+def load_failures(dirs: Iterable[Path | str | RunSource]) -> pd.DataFrame:
     """One row per failed cell: its identity, reason and the step it failed at."""
     rows = []
-    for d in map(Path, dirs):
-        for path in sorted((d / "failed").glob("*.json")):
+    for source in map(run_source, dirs):
+        for path in sorted((source.path / "failed").glob("*.json")):
             payload = json.loads(path.read_text())
-            rows.append({**payload.pop("cell"), **payload, "cell_id": path.stem, "run_dir": str(d)})
+            if source.keeps(payload["cell"]["algo"]):
+                rows.append({**payload.pop("cell"), **payload, "cell_id": path.stem, "run_dir": str(source.path)})
     return pd.DataFrame(rows)

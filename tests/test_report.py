@@ -241,6 +241,27 @@ def test_tasks_keeps_only_those_tasks(run_dir: Path) -> None:
         report.render_report([run_dir], tasks=["pointmaze-giant-stitch"])
 
 
+def test_a_cell_comes_from_one_run_dir_and_dir_algos_selects(tmp_path: Path) -> None:
+    """A cell in two run dirs (e.g. rerun at a newer default) is refused, not scored best-of-two;
+    DIR:ALGO,ALGO takes only those algorithms' cells from DIR."""
+    old = build_store(tmp_path / "old", {(MEDIUM, a): [10.0, 20.0] for a in ("hiql", "rdhrl")})
+    rerun = build_store(tmp_path / "rerun", {(MEDIUM, "rdhrl"): [50.0, 70.0]})
+    with pytest.raises(
+        HarnessError, match=r"cell pointmaze-medium-navigate__rdhrl__seed0 has rows in .*old and .*rerun"
+    ):
+        report.render_report([old, rerun], stats=False)
+    rows = load_results([f"{old}:hiql", rerun])
+    assert sorted(rows.groupby("algo")["run_dir"].unique().map(list).items()) == [
+        ("hiql", [str(old)]),
+        ("rdhrl", [str(rerun)]),
+    ]
+    text = report.render_report([f"{old}:gcbc,hiql", rerun], stats=False)
+    assert "| pointmaze-medium-navigate | 15.0 ± 7.1 | **60.0 ± 14.1** |" in text  # HIQL: old; RD-HRL: rerun
+    assert f"Run {old}:gcbc,hiql: `harness run (test)`" in text
+    assert load_failures([f"{old}:gcbc"]).empty
+    assert "| task | RD-HRL |\n" in report.render_report([f"{old}:rdhrl"], stats=False)
+
+
 def test_ogbench_reference_adds_its_published_columns(tmp_path: Path) -> None:
     """--reference ogbench: OGBench's 1M-update numbers beside any preset, for the algorithms it reports."""
     scores = {("pointmaze-large-stitch", a): [10.0, 20.0] for a in ("gcbc", "hiql", "rdhrl")}

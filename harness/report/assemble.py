@@ -37,7 +37,7 @@ from harness.report.render import (
 )
 from harness.report.scores import _task_rows, drop_failed, final_scores, summary_table
 from harness.report.stats import _stats_grids
-from harness.results import load_failures, load_results
+from harness.results import RunSource, load_failures, load_results, run_source
 
 
 def _preset_algos(preset: str, scores: pd.DataFrame) -> tuple[str, Preset, list[str]]:
@@ -197,7 +197,7 @@ def curve_grids(
 
 
 def render_report(
-    dirs: Iterable[Path | str],
+    dirs: Iterable[Path | str | RunSource],
     fmt: str = "markdown",
     preset: str = "main",
     mode: str = "final",
@@ -214,9 +214,10 @@ def render_report(
     tasks: Sequence[str] | None = None,
     goals: bool = False,
 ) -> str:
-    """The report of run dirs: the preset's table (+ published columns with `reference`: "paper" for
-    the preset's own paper, or a registered paper's name such as "ogbench"), and for
-    markdown/latex the rliable statistics (stats=True); plots to `plots_dir` (PNG and PDF) when given.
+    """The report of run dirs (`harness.results.run_source`: DIR or DIR:ALGO,ALGO): the preset's table
+    (+ published columns with `reference`: "paper" for the preset's own paper, or a registered paper's
+    name such as "ogbench"), and for markdown/latex the rliable statistics (stats=True); plots to `plots_dir`
+    (PNG and PDF) when given.
 
     preset: the name of a registered paper's preset (`harness.paper`); NAME:ALGO for a sweep preset (the
     columns are one algorithm's overrides); `columns` replaces the preset's algorithms and their order;
@@ -231,7 +232,7 @@ def render_report(
     _check(rows_axis, AXES, "rows axis")
     if reference not in (None, "paper"):
         reference_source(preset, reference)  # an unknown paper fails before any result is read
-    dirs = [Path(d) for d in dirs]
+    dirs = [run_source(d) for d in dirs]
     rows = load_results(dirs)
     if rows.empty:
         raise HarnessError(f"no results in {', '.join(map(str, dirs))}: no evaluation row written yet")

@@ -7,21 +7,23 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from harness.results import RunSource, run_source
 
-def provenance(dirs: Sequence[Path]) -> list[str]:
+
+def provenance(dirs: Sequence[Path | str | RunSource]) -> list[str]:
     """What made the numbers: each run dir's command, git revision, key versions and machine."""
     lines = []
-    for d in dirs:
-        path, resumes = Path(d) / "manifest.json", Path(d) / "manifest-resumes.jsonl"
+    for source in map(run_source, dirs):
+        path, resumes = source.path / "manifest.json", source.path / "manifest-resumes.jsonl"
         if not path.exists():
             continue
         records = [json.loads(path.read_text())]
         records += [json.loads(line) for line in resumes.read_text().splitlines()] if resumes.exists() else []
-        lines += [_provenance_line(d, m, resumed=i > 0) for i, m in enumerate(records)]
+        lines += [_provenance_line(source, m, resumed=i > 0) for i, m in enumerate(records)]
     return lines
 
 
-def _provenance_line(d: Path, m: dict[str, Any], resumed: bool) -> str:
+def _provenance_line(d: RunSource, m: dict[str, Any], resumed: bool) -> str:
     versions = ", ".join(
         f"{k} {v}"
         for k, v in m.get("versions", {}).items()
