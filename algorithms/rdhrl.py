@@ -103,6 +103,7 @@ from algorithms.common.transition_regions import (
     transition_region_mask,
 )
 from harness.data.dataset import GoalDataset
+from harness.data.maze import POSITION_DIMS, maze_of, plane_dims
 from harness.data.samplers import Tables, hierarchical_batch, mixed_goals
 from harness.errors import HarnessError
 from harness.plugin import Algorithm, Prepared, Spec
@@ -227,12 +228,15 @@ def tre_tables(
 
 def cluster_dims(dataset: GoalDataset, config: RDHRLConfig) -> list[int]:
     """The observation dims K-Means (Eq. 5) sees. "goal": the suite's goal dims (all where goals are
-    full states, as on antmaze); "full": all; "xy": dims 0-1, the agent's position in the maze suites
-    (point and ant observations both start with it), so blocks are places, not joint configurations."""
+    full states, as on antmaze); "full": all; "xy": POSITION_DIMS, the agent's position in a maze
+    dataset, so blocks are places, not joint configurations."""
     if config.cluster_features == "xy":
-        if "maze_map" not in dataset.meta:
-            raise HarnessError("cluster_features='xy' needs a maze dataset (dims 0-1 = the agent's x-y); use 'goal'")
-        return [0, 1]
+        if maze_of(dataset.meta) is None:
+            raise HarnessError(
+                f"cluster_features='xy' needs a maze dataset (observation dims {POSITION_DIMS} = the agent's x-y); "
+                "use 'goal'"
+            )
+        return list(POSITION_DIMS)
     return dataset.goal_index.tolist() if config.cluster_features == "goal" else list(range(dataset.obs_dim))
 
 
@@ -271,17 +275,14 @@ def report_prepared(dataset: GoalDataset, prepared: Prepared, config: RDHRLConfi
     info = prepared.info
     mask = np.zeros(info["n_clusters"], bool)
     mask[info["regions"]] = True
-    features = dataset.goals(dataset.observations)
-    meta = dataset.meta
+    dims = plane_dims(dataset)
     written = plot_regions(
-        features[:, :2],
+        dataset.observations[:, dims],
         np.asarray(prepared.tables["labels"]),
         mask,
-        meta.get("maze_map"),
+        maze_of(dataset.meta),
         out,
-        meta.get("maze_unit", 4.0),
-        meta.get("maze_offset", 4.0),
-        representatives=np.asarray(info["region_states"])[:, info["goal_dims"][:2]],
+        representatives=np.asarray(info["region_states"])[:, dims],
     )
     return describe_prepared(prepared, config) + "\n" + "\n".join(f"wrote {p}" for p in written)
 

@@ -17,6 +17,7 @@ import jax
 import numpy as np
 
 from harness.cell import Budget
+from harness.data.maze import Maze, maze_of, plane_dims
 from harness.data.views import draw_maze_walls, in_wall
 from harness.errors import HarnessError
 from harness.evaluate import episode_seed, rollout
@@ -35,7 +36,7 @@ class Episode:
     targets: dict[str, np.ndarray]  # name -> (T, 2)
     success_step: int | None
 
-    def summary(self, maze: dict[str, Any] | None) -> str:
+    def summary(self, maze: Maze | None) -> str:
         tail = self.xy[-STALL_WINDOW:]
         parts = [
             f"{self.task}: "
@@ -51,7 +52,7 @@ class Episode:
             distinct = len(np.unique(np.round(t, 2), axis=0))
             text = f"{name}: {distinct} distinct"
             if maze is not None:
-                text += f", {in_wall(t, maze['maze_map'], maze['unit'], maze['offset']).mean():.0%} in walls"
+                text += f", {in_wall(t, maze).mean():.0%} in walls"
             parts.append(text)
         return "; ".join(parts)
 
@@ -93,7 +94,7 @@ def record_episodes(cell: Cell, budget: Budget, state: Any, step: int, episodes:
     tasks, with the env seeds its evaluation at that step used)."""
     suite, algo = get_suite(cell.suite), get_algorithm(cell.algo)
     dataset = suite.dataset(cell.task, cell.profile)
-    dims = list(dataset.goal_index[:2])
+    dims = plane_dims(dataset)
     tasks = suite.eval_tasks(cell.task)
     plan = [(k % len(tasks), k // len(tasks)) for k in range(episodes)]
     evaluation = budget.eval_steps().index(step) if step in budget.eval_steps() else 0
@@ -120,7 +121,7 @@ def record_episodes(cell: Cell, budget: Budget, state: Any, step: int, episodes:
     return out
 
 
-def plot_episodes(episodes: list[Episode], maze: dict[str, Any] | None, title: str, out: Path) -> Path:
+def plot_episodes(episodes: list[Episode], maze: Maze | None, title: str, out: Path) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -133,7 +134,7 @@ def plot_episodes(episodes: list[Episode], maze: dict[str, Any] | None, title: s
     for k, ep in enumerate(episodes):
         ax = fig.add_subplot(rows, cols, k + 1)
         if maze is not None:
-            draw_maze_walls(ax, maze["maze_map"], maze["unit"], maze["offset"])
+            draw_maze_walls(ax, maze)
         t = np.arange(len(ep.xy))
         ax.scatter(ep.xy[:, 0], ep.xy[:, 1], c=t, cmap="viridis", s=3, zorder=3)
         for (name, target), marker in zip(ep.targets.items(), markers):
@@ -170,12 +171,7 @@ def rollouts_report(run_dir: Path, cell_id: str, step: int | None, episodes: int
     cell, budget = load_cell(run_dir, cell_id)
     state, saved_step = load_state(ResultsStore(run_dir), cell, step)
     recorded = record_episodes(cell, budget, state, saved_step, episodes)
-    meta = get_suite(cell.suite).dataset(cell.task, cell.profile).meta
-    maze = (
-        {"maze_map": meta["maze_map"], "unit": meta.get("maze_unit", 4.0), "offset": meta.get("maze_offset", 4.0)}
-        if meta.get("maze_map") is not None
-        else None
-    )
+    maze = maze_of(get_suite(cell.suite).dataset(cell.task, cell.profile).meta)
     plot_episodes(recorded, maze, f"{cell_id} at step {saved_step}", out)
     lines = [ep.summary(maze) for ep in recorded]
     return "\n".join(

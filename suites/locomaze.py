@@ -13,7 +13,8 @@ goal radius (point 1.0, ant 0.5).
 
 Dataset meta keys read by the engine's views (`harness data plot`, `harness rollouts`): `maze_map`
 (rows of 0 free / 1 wall), `maze_unit` and `maze_offset` (one number, or (x, y): cell (i, j) is
-centred at (j * unit - offset_x, i * unit - offset_y)); `maze_meta` writes them.
+centred at (j * unit - offset_x, i * unit - offset_y)); `maze_meta` writes them, `harness.data.maze.maze_of`
+reads them.
 """
 
 from __future__ import annotations

@@ -592,13 +592,14 @@ def test_family_settings_reach_the_whole_family() -> None:
 @pytest.mark.parametrize("task", ["antmaze-medium-diverse", "antmaze-large-play", "antmaze-ultra-diverse"])
 def test_antmaze_maze_meta_matches_the_env_frame(task: str) -> None:
     """`harness data plot` / `rollouts` draw the D4RL tasks' walls where the evaluation env has them."""
+    from harness.data.maze import maze_of
     from harness.data.views import in_wall
 
     maze, _ = A.parse_task(task)
-    meta = A.env_maze_meta(maze)
+    layout = maze_of(A.env_maze_meta(maze))
     env_map = A.eval_env_map(maze)
     grid = A.SUITE.make_env(task).unwrapped.maze
     for i, row in enumerate(env_map):
         for j, cell in enumerate(row):
             centre = grid.cell_rowcol_to_xy(np.array([i, j]))
-            assert bool(in_wall(centre, meta["maze_map"], meta["maze_unit"], meta["maze_offset"])) == (cell == 1)
+            assert bool(in_wall(centre, layout)) == (cell == 1)

@@ -17,6 +17,7 @@ from algorithms.common.transition_regions import (
     transition_region_mask,
     within_cluster_sum_of_squares,
 )
+from harness.data.maze import Maze
 
 # Three episodes over N = 6 clusters, labels given directly. A (0 -> 2 -> 1) and B (3 -> 2 -> 4)
 # cross in cluster 2; C (1 -> 0) follows. Cluster 5 is empty.
@@ -169,8 +170,8 @@ def test_region_index_csr() -> None:
 
 
 def test_plot_regions_writes_png_and_pdf(tmp_path) -> None:
-    maze_map = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]])
+    maze = Maze(np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]]), 4.0, 4.0)
     xy = np.random.default_rng(0).uniform(-2, 2, size=(len(SKEL_LABELS), 2))
-    written = plot_regions(xy, SKEL_LABELS, SKEL_MASK, maze_map, tmp_path / "regions.pdf")
+    written = plot_regions(xy, SKEL_LABELS, SKEL_MASK, maze, tmp_path / "regions.pdf")
     assert written == [tmp_path / "regions.png", tmp_path / "regions.pdf"]
     assert all(p.stat().st_size > 0 for p in written)

@@ -13,9 +13,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from sklearn.cluster import KMeans, MiniBatchKMeans
+
+if TYPE_CHECKING:
+    from harness.data.maze import Maze
 
 N_INIT = 3
 MINIBATCH_SIZE = 4096
@@ -294,17 +298,14 @@ def plot_regions(
     xy: np.ndarray,
     labels: np.ndarray,
     region_mask: np.ndarray,
-    maze_map: np.ndarray | None,
+    maze: Maze | None,
     path: str | Path,
-    maze_unit: float = 4.0,
-    offset: float = 4.0,
     max_points: int | None = 200_000,
     seed: int = 0,
     representatives: np.ndarray | None = None,
 ) -> list[Path]:
     """Figure 4 style plot: states coloured by cluster, transition regions Z drawn bigger with black
-    edges and labelled with their cluster id, maze walls (maze_map == 1) as grey squares of side
-    `maze_unit` centred at (j * maze_unit - offset, i * maze_unit - offset), and the
+    edges and labelled with their cluster id, the maze's walls (if a maze is given) as grey squares, and the
     `representatives` (one xy per region), if given, as red stars.
 
     At most `max_points` states (seeded subsample) are drawn. Writes `path` with suffix .png, and
@@ -324,8 +325,8 @@ def plot_regions(
 
     fig = Figure(figsize=(8, 8))
     ax = fig.add_subplot()
-    if maze_map is not None:
-        draw_maze_walls(ax, maze_map, maze_unit, offset)
+    if maze is not None:
+        draw_maze_walls(ax, maze)
     colours = labels[shown] % 20
     other, region = shown[~in_region], shown[in_region]
     ax.scatter(

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from harness.data.dataset import GoalDataset
+from harness.data.maze import Maze, maze_of, plane_dims
 
 
 def describe(dataset: GoalDataset) -> str:
@@ -26,17 +27,13 @@ def describe(dataset: GoalDataset) -> str:
     return "\n".join(lines)
 
 
-def _offsets(offset: float | tuple[float, float]) -> np.ndarray:
-    """The maze meta's `maze_offset`: one number for both axes, or (x, y)."""
-    return np.broadcast_to(np.asarray(offset, dtype=np.float64), (2,))
-
-
-def draw_maze_walls(ax: object, maze_map: object, unit: float = 4.0, offset: float | tuple[float, float] = 4.0) -> None:
-    """Grey squares for the wall cells (maze_map == 1); cell (i, j) is centred at (j*unit - ox, i*unit - oy)."""
+def draw_maze_walls(ax: object, maze: Maze) -> None:
+    """Grey squares for the maze's wall cells, laid out as `Maze` describes."""
     from matplotlib.patches import Rectangle
 
-    ox, oy = _offsets(offset)
-    for i, j in zip(*np.nonzero(np.asarray(maze_map) == 1)):
+    ox, oy = maze.offsets
+    unit = maze.unit
+    for i, j in zip(*np.nonzero(maze.walls == 1)):
         ax.add_patch(
             Rectangle(
                 (j * unit - ox - unit / 2, i * unit - oy - unit / 2),
@@ -48,19 +45,17 @@ def draw_maze_walls(ax: object, maze_map: object, unit: float = 4.0, offset: flo
         )
 
 
-def in_wall(
-    xy: np.ndarray, maze_map: object, unit: float = 4.0, offset: float | tuple[float, float] = 4.0
-) -> np.ndarray:
+def in_wall(xy: np.ndarray, maze: Maze) -> np.ndarray:
     """Whether each xy lies in a wall cell (or outside the map), with draw_maze_walls' cell layout."""
-    walls = np.asarray(maze_map)
-    ij = np.floor((np.asarray(xy)[..., ::-1] + _offsets(offset)[::-1]) / unit + 0.5).astype(int)
+    walls = maze.walls
+    ij = np.floor((np.asarray(xy)[..., ::-1] + maze.offsets[::-1]) / maze.unit + 0.5).astype(int)
     inside = (ij >= 0).all(-1) & (ij[..., 0] < walls.shape[0]) & (ij[..., 1] < walls.shape[1])
     clipped = np.clip(ij, 0, np.array(walls.shape) - 1)
     return ~inside | (walls[clipped[..., 0], clipped[..., 1]] == 1)
 
 
 def plot_dataset(dataset: GoalDataset, out: Path, max_episodes: int = 200, seed: int = 0) -> Path:
-    """Maze walls and the xy (first two goal dims) of up to `max_episodes` trajectories."""
+    """Maze walls and the `plane_dims` of up to `max_episodes` trajectories."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,11 +63,10 @@ def plot_dataset(dataset: GoalDataset, out: Path, max_episodes: int = 200, seed:
 
     fig = Figure(figsize=(7, 6))
     ax = fig.add_subplot()
-    if dataset.meta.get("maze_map") is not None:
-        draw_maze_walls(
-            ax, dataset.meta["maze_map"], dataset.meta.get("maze_unit", 4.0), dataset.meta.get("maze_offset", 4.0)
-        )
-    xy = dataset.goals(dataset.observations)[:, :2]
+    maze = maze_of(dataset.meta)
+    if maze is not None:
+        draw_maze_walls(ax, maze)
+    xy = dataset.observations[:, plane_dims(dataset)]
     starts = dataset.start_index
     ends = np.flatnonzero(dataset.episode_ends)
     chosen = np.random.default_rng(seed).permutation(len(ends))[:max_episodes]
