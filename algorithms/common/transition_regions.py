@@ -354,7 +354,7 @@ def plot_regions(
     for r in np.flatnonzero(region_mask):
         members = xy[labels == r]
         if len(members):
-            cx, cy = members[:, :2].mean(axis=0)
+            cx, cy = members.mean(axis=0)
             ax.annotate(str(r), (cx, cy), ha="center", va="center", fontsize=7, fontweight="bold")
     if representatives is not None:  # one real entry state per region (the categorical TI's g^TI)
         ax.scatter(

@@ -21,6 +21,7 @@ import minari
 import numpy as np
 
 from harness.data.dataset import GoalDataset, episode_ends_from_jumps, from_trajectory_arrays
+from harness.data.maze import POSITION_DIMS
 from harness.errors import DatasetError
 from harness.paths import atomic_path
 
@@ -332,7 +333,7 @@ def load_d4rl_hdf5(
         if recompute_ends_from_xy is None:
             ends = np.logical_or.reduce([rows[k].astype(bool) for k in end_keys])
         else:
-            ends = episode_ends_from_jumps(observations[:, :2], recompute_ends_from_xy)
+            ends = episode_ends_from_jumps(observations[:, list(POSITION_DIMS)], recompute_ends_from_xy)
         extras = {k: v for k, v in rows.items() if k == "rewards" or k.startswith("infos/")}
         meta = {"source": str(path)}
         if "next_observations" in rows:
