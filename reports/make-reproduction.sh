@@ -8,8 +8,11 @@ cd "$(dirname "$0")/.."
 H=.venv/bin/harness
 FIG=reports/reproduction-figures
 OUT=reports/reproduction-tables.md
-present() { for d in "$@"; do if [ -n "$(ls "reports/runs/$d/rows" 2>/dev/null)" ]; then printf 'reports/runs/%s ' "$d"; fi; done; }
-MAIN=$(present main-pointmaze main-antmaze-medium main-antmaze-large)
+# a run dir with rows, as reports/runs/NAME[:ALGOS] (harness report takes only ALGOS' cells from it)
+present() { for d in "$@"; do if [ -n "$(ls "reports/runs/${d%%:*}/rows" 2>/dev/null)" ]; then printf 'reports/runs/%s ' "$d"; fi; done; }
+# RD-HRL's antmaze-medium cells of main-antmaze-medium ran at the old default (cluster_features goal);
+# main-antmaze-medium-rdhrl-xy reran them at the current one, so the main table takes them from there
+MAIN=$(present main-pointmaze main-antmaze-medium:gcbc,gciql,hiql main-antmaze-medium-rdhrl-xy main-antmaze-large)
 ABLATION=$(present ablation)
 SWEEPS=$(present sweep-n-clusters sweep-fdi sweep-waysteps)
 ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}  # reproduction.md: the two with RD-HRL's largest lead
@@ -41,7 +44,7 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
     echo
     echo "## Diagnosis: TRE's K-Means features on antmaze-medium (RD-HRL, cluster_features goal, the default until 2262056, and xy)"
     echo
-    $H report reports/runs/sweep-antmaze-cluster-features reports/runs/main-antmaze-medium --preset sweep:rdhrl --curves --goals --plots $FIG/sweep-antmaze-cluster-features
+    $H report reports/runs/sweep-antmaze-cluster-features reports/runs/main-antmaze-medium:rdhrl --preset sweep:rdhrl --curves --goals --plots $FIG/sweep-antmaze-cluster-features
   fi
   for RUN in $SWEEPS; do
     NAME=$(basename $RUN)
@@ -52,8 +55,29 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
       echo
       echo "## Sweep: $NAME ($ALGO)"
       echo
-      $H report $RUN --preset sweep:$ALGO --curves --goals --plots $FIG/$NAME
+      PLOTS=$FIG/$NAME
+      if [ "$ALGOS" != rdhrl ]; then PLOTS=$FIG/$NAME/$ALGO; fi  # one figure set per swept algorithm
+      $H report $RUN --preset sweep:$ALGO --curves --goals --plots $PLOTS
     done
   done
+  if [ -n "$(present sweep-waysteps)" ]; then
+    echo
+    echo "## Sweep: sweep-waysteps, RD-HRL − HIQL at each H (Fig. 3's comparison)"
+    echo
+    echo 'Seeds paired by seed id; 95% CI and p-value of a paired t-test (`harness.report.paired_comparison`).'
+    echo
+    .venv/bin/python - <<'PY'
+from harness.report import final_scores, paired_comparison
+from harness.results import load_results
+
+scores = final_scores(load_results(["reports/runs/sweep-waysteps"]))
+print("| H | pairs | RD-HRL | HIQL | mean difference (95% CI) | p |\n| ---: | ---: | ---: | ---: | ---: | ---: |")
+for h in sorted(scores["overrides"].str.removeprefix("waysteps=").astype(int).unique()):
+    a, b = f"rdhrl[waysteps={h}]", f"hiql[waysteps={h}]"
+    line = paired_comparison(scores, a, b).iloc[0]
+    means = [scores.loc[(scores["algo"] == k.split("[")[0]) & (scores["overrides"] == f"waysteps={h}"), "score"].mean() for k in (a, b)]
+    print(f"| {h} | {line.pairs} | {means[0]:.1f} | {means[1]:.1f} | {line.mean_diff:+.1f} [{line.ci_low:+.1f}, {line.ci_high:+.1f}] | {line.p_value:.3f} |")
+PY
+  fi
 } > $OUT
 echo "wrote $OUT and $FIG/"

@@ -15,7 +15,8 @@ Conventions, stated once:
 - Seeds of a failed cell (failed/<cell>.json, and no final row in any run dir) are left out of the mean;
   a cell with failed, missing or unfinished seeds carries a † footnote such as "n=3/5 seeds, 2 failed".
   Unfinished = no final evaluation yet: its latest evaluation (mode "final") is used and counted.
-- A cell present in several run dirs counts once (its final row, else its latest row).
+- A cell comes from one run dir: `load_results` refuses a cell found in two (it would be scored best-of-two
+  or pooled); `DIR:ALGO,ALGO` takes only some algorithms' cells from a dir.
 
 Modules: `columns` (column keys and shown names), `scores` (scores, summary table, bolding), `reference`
 (published columns), `render` (Markdown, LaTeX, CSV), `stats` (rliable intervals, probability of improvement,
