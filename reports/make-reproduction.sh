@@ -67,16 +67,18 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
     echo 'Seeds paired by seed id; 95% CI and p-value of a paired t-test (`harness.report.paired_comparison`).'
     echo
     .venv/bin/python - <<'PY'
-from harness.report import final_scores, paired_comparison
+from harness.report import final_scores, paired_comparison, plot_sweep
 from harness.results import load_results
 
 scores = final_scores(load_results(["reports/runs/sweep-waysteps"]))
+written = plot_sweep(scores, ["hiql", "rdhrl"], "waysteps", "reports/reproduction-figures/sweep-waysteps")
 print("| H | pairs | RD-HRL | HIQL | mean difference (95% CI) | p |\n| ---: | ---: | ---: | ---: | ---: | ---: |")
 for h in sorted(scores["overrides"].str.removeprefix("waysteps=").astype(int).unique()):
     a, b = f"rdhrl[waysteps={h}]", f"hiql[waysteps={h}]"
     line = paired_comparison(scores, a, b).iloc[0]
     means = [scores.loc[(scores["algo"] == k.split("[")[0]) & (scores["overrides"] == f"waysteps={h}"), "score"].mean() for k in (a, b)]
     print(f"| {h} | {line.pairs} | {means[0]:.1f} | {means[1]:.1f} | {line.mean_diff:+.1f} [{line.ci_low:+.1f}, {line.ci_high:+.1f}] | {line.p_value:.3f} |")
+print("\nPlot (Fig. 3's shape: score vs H, both methods):", ", ".join(map(str, written)))
 PY
   fi
 } > $OUT

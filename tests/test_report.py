@@ -400,18 +400,22 @@ def test_plots_are_written(run_dir: Path, tmp_path: Path) -> None:
     sweep = report.plot_sweep(
         pd.DataFrame(
             {
-                "task": ["t", "t"],
-                "algo": ["rdhrl"] * 2,
-                "seed": [0, 0],
-                "overrides": ["n_clusters=10", "n_clusters=60"],
-                "score": [1.0, 2.0],
+                "task": ["t"] * 4,
+                "algo": ["rdhrl"] * 2 + ["hiql"] * 2,
+                "seed": [0] * 4,
+                "overrides": ["waysteps=10", "waysteps=50"] * 2,
+                "score": [1.0, 2.0, 3.0, 4.0],
             }
         ),
-        "rdhrl",
-        "n_clusters",
+        ["hiql", "rdhrl"],
+        "waysteps",
         tmp_path / "plots",
     )
-    assert [p.name for p in sweep] == ["sweep_rdhrl_n_clusters.png", "sweep_rdhrl_n_clusters.pdf"]
+    assert [p.name for p in sweep] == ["sweep_hiql-rdhrl_waysteps.png", "sweep_hiql-rdhrl_waysteps.pdf"]
+    with pytest.raises(HarnessError, match="no gcbc result has a numeric value for override 'waysteps'"):
+        report.plot_sweep(
+            pd.DataFrame(columns=["task", "algo", "seed", "overrides", "score"]), ["gcbc"], "waysteps", "."
+        )
 
 
 def test_columns_and_names_are_configurable(run_dir: Path) -> None:

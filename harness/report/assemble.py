@@ -276,7 +276,7 @@ def render_report(
         if chosen.algos is None:
             overrides = [parse_overrides(o) for o in clean["overrides"]]
             swept = sorted({k for items in overrides for k, v in items.items() if _number(v) is not None})
-            written += [p for k in swept for p in plot_sweep(clean, algos[0], k, plots_dir, names)]
+            written += [p for k in swept for p in plot_sweep(clean, algos[:1], k, plots_dir, names)]
     if fmt == "csv":
         return to_csv(table)
     style, grid, render = (

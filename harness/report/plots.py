@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -129,21 +129,30 @@ def plot_per_task_bars(
 
 
 def plot_sweep(
-    scores: pd.DataFrame, algo: str, key: str, out_dir: Path | str, names: Mapping[str, str] = DISPLAY_NAMES
+    scores: pd.DataFrame,
+    algos: Sequence[str],
+    key: str,
+    out_dir: Path | str,
+    names: Mapping[str, str] = DISPLAY_NAMES,
 ) -> list[Path]:
-    """Score vs the value of override `key` (e.g. n_clusters, waysteps) of `algo`'s runs: one line per
-    task, mean ± std over seeds. Writes sweep_<algo>_<key>.png and .pdf."""
-    mine = scores[scores["algo"] == algo]
+    """Score vs the value of override `key` (e.g. n_clusters, waysteps) of each of `algos`' runs (Fig. 3
+    sets HIQL and RD-HRL side by side): one line per (algorithm, task), mean ± std over seeds. Writes
+    sweep_<algo>[-<algo>...]_<key>.png and .pdf."""
+    mine = scores[scores["algo"].isin(algos)]
     values = [_number(parse_overrides(o).get(key, "")) for o in mine["overrides"]]
     mine = mine.assign(value=values).dropna(subset=["value"])
     if mine.empty:
-        raise HarnessError(f"no {algo} result has a numeric value for override {key!r}")
+        raise HarnessError(f"no {' or '.join(algos)} result has a numeric value for override {key!r}")
     fig = Figure(figsize=(5.0, 3.5))
     ax = fig.subplots()
-    for task, sub in mine.groupby("task"):
-        stats = sub.groupby("value")["score"].agg(["mean", "std"])
-        ax.errorbar(stats.index, stats["mean"], yerr=stats["std"].fillna(0.0), marker="o", capsize=3, label=task)
-    ax.set(xlabel=key, ylabel="score", title=names.get(algo, algo), ylim=SCORE_AXIS)
+    one_task = mine["task"].nunique() == 1
+    for algo in algos:
+        for task, sub in mine[mine["algo"] == algo].groupby("task"):
+            stats = sub.groupby("value")["score"].agg(["mean", "std"])
+            name = names.get(algo, algo)
+            label = task if len(algos) == 1 else name if one_task else f"{name}: {task}"
+            ax.errorbar(stats.index, stats["mean"], yerr=stats["std"].fillna(0.0), marker="o", capsize=3, label=label)
+    ax.set(xlabel=key, ylabel="score", title=", ".join(names.get(a, a) for a in algos), ylim=SCORE_AXIS)
     ax.set_xticks(sorted(mine["value"].unique()))  # the swept values, not fractions between them
     ax.legend(fontsize="small")
-    return _save(fig, out_dir, f"sweep_{algo}_{key}")
+    return _save(fig, out_dir, f"sweep_{'-'.join(algos)}_{key}")
