@@ -18,7 +18,8 @@ writes each of its cells' files exactly as that cell alone would.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable
+import re
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -174,13 +175,17 @@ class RunSource:
 
 def run_source(arg: str | Path | RunSource) -> RunSource:
     """`DIR`, or `DIR:ALGO,ALGO` to take only those algorithms' cells from DIR (e.g. to leave out cells
-    that another run dir reran at a newer default)."""
+    that another run dir reran at a newer default). A Path, or a string naming an existing path, is a
+    plain DIR; so is any text whose part after the last ':' is not a list of algorithm names."""
     if isinstance(arg, RunSource):
         return arg
-    path, sep, algos = str(arg).rpartition(":")
-    if not sep or not algos or "/" in algos:
+    if isinstance(arg, Path) or Path(arg).exists():
         return RunSource(Path(arg))
-    return RunSource(Path(path), frozenset(a.strip() for a in algos.split(",") if a.strip()))
+    path, _, algos = arg.rpartition(":")
+    names = algos.split(",")
+    if not path or not all(re.fullmatch(r"[A-Za-z0-9_-]+", n) for n in names):
+        return RunSource(Path(arg))
+    return RunSource(Path(path), frozenset(names))
 
 
 def _check_run_dir(d: Path) -> None:
@@ -188,6 +193,19 @@ def _check_run_dir(d: Path) -> None:
         raise HarnessError(
             f"{d} is not a run directory (no manifest.json or rows/); pass a `harness run` --out directory"
         )
+
+
+def _check_sources(sources: Sequence[RunSource]) -> None:
+    """Every dir once (twice would count its rows twice), and a selector names algorithms the dir has."""
+    paths = [s.path.resolve() for s in sources]
+    for source, path in zip(sources, paths):
+        _check_run_dir(source.path)
+        if paths.count(path) > 1:
+            raise HarnessError(f"run dir {source.path} is given more than once; give it once (DIR:ALGO,ALGO selects)")
+        held = sorted({cell.name.split("__")[1] for cell in (source.path / "rows").glob("*__*")})
+        missing = sorted((source.algos or set()) - set(held))
+        if missing:
+            raise HarnessError(f"{source}: {source.path} has no {', '.join(missing)} cells (it has {', '.join(held)})")
 
 
 def _check_one_source_per_cell(frame: pd.DataFrame) -> None:
@@ -204,10 +222,9 @@ def _check_one_source_per_cell(frame: pd.DataFrame) -> None:
 def load_results(dirs: Iterable[Path | str | RunSource]) -> pd.DataFrame:
     """All evaluation rows of one or more run directories (`run_source` arguments), one row per
     (cell, step); a cell may come from one run dir only."""
-    rows = []
-    for source in map(run_source, dirs):
-        _check_run_dir(source.path)
-        rows.extend(row for row in _read_rows(source.path) if source.keeps(row["algo"]))
+    sources = [run_source(d) for d in dirs]
+    _check_sources(sources)
+    rows = [row for s in sources for row in _read_rows(s.path) if s.keeps(row["algo"])]
     frame = pd.DataFrame(rows)
     if frame.empty:
         return pd.DataFrame(columns=[*ROW_COLUMNS, "run_dir"])
@@ -216,11 +233,13 @@ def load_results(dirs: Iterable[Path | str | RunSource]) -> pd.DataFrame:
 
 
 def load_failures(dirs: Iterable[Path | str | RunSource]) -> pd.DataFrame:
-    """One row per failed cell: its identity, reason and the step it failed at."""
+    """One row per failed cell: its identity, reason and the step it failed at. A failure counts
+    wherever it is: a cell that failed in one dir and has rows in another is reported failed."""
     rows = []
     for source in map(run_source, dirs):
         for path in sorted((source.path / "failed").glob("*.json")):
             payload = json.loads(path.read_text())
-            if source.keeps(payload["cell"]["algo"]):
-                rows.append({**payload.pop("cell"), **payload, "cell_id": path.stem, "run_dir": str(source.path)})
+            cell = payload.pop("cell")
+            if source.algos is None or cell.get("algo") in source.algos:
+                rows.append({**cell, **payload, "cell_id": path.stem, "run_dir": str(source.path)})
     return pd.DataFrame(rows)

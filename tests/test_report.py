@@ -243,8 +243,8 @@ def test_tasks_keeps_only_those_tasks(run_dir: Path) -> None:
 
 def test_a_cell_comes_from_one_run_dir_and_dir_algos_selects(tmp_path: Path) -> None:
     """A cell in two run dirs (e.g. rerun at a newer default) is refused, not scored best-of-two;
-    DIR:ALGO,ALGO takes only those algorithms' cells from DIR."""
-    old = build_store(tmp_path / "old", {(MEDIUM, a): [10.0, 20.0] for a in ("hiql", "rdhrl")})
+    DIR:ALGO,ALGO takes only those algorithms' cells (and failures) from DIR."""
+    old = build_store(tmp_path / "old", {(MEDIUM, "hiql"): [10.0, 20.0], (MEDIUM, "rdhrl"): [10.0, None]})
     rerun = build_store(tmp_path / "rerun", {(MEDIUM, "rdhrl"): [50.0, 70.0]})
     with pytest.raises(
         HarnessError, match=r"cell pointmaze-medium-navigate__rdhrl__seed0 has rows in .*old and .*rerun"
@@ -255,11 +255,16 @@ def test_a_cell_comes_from_one_run_dir_and_dir_algos_selects(tmp_path: Path) -> 
         ("hiql", [str(old)]),
         ("rdhrl", [str(rerun)]),
     ]
-    text = report.render_report([f"{old}:gcbc,hiql", rerun], stats=False)
+    text = report.render_report([f"{old}:hiql", rerun], stats=False)
     assert "| pointmaze-medium-navigate | 15.0 ± 7.1 | **60.0 ± 14.1** |" in text  # HIQL: old; RD-HRL: rerun
-    assert f"Run {old}:gcbc,hiql: `harness run (test)`" in text
-    assert load_failures([f"{old}:gcbc"]).empty
-    assert "| task | RD-HRL |\n" in report.render_report([f"{old}:rdhrl"], stats=False)
+    assert f"Run {old}:hiql: `harness run (test)`" in text
+    assert len(load_failures([old])) == 1 and load_failures([f"{old}:hiql"]).empty
+    with pytest.raises(HarnessError, match=r"old:hiqI: .*old has no hiqI cells \(it has hiql, rdhrl\)"):
+        load_results([f"{old}:hiqI"])
+    with pytest.raises(HarnessError, match="run dir .*old is given more than once"):
+        load_results([old, f"{old}:hiql"])
+    with pytest.raises(HarnessError, match="is not a run directory"):
+        load_results([f"{old}:"])  # not a selector: the path "old:", which does not exist
 
 
 def test_ogbench_reference_adds_its_published_columns(tmp_path: Path) -> None:

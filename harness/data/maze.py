@@ -28,6 +28,9 @@ class Maze:
     unit: float
     offset: float | Sequence[float]
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "walls", np.asarray(self.walls))
+
     @property
     def offsets(self) -> np.ndarray:
         """(offset_x, offset_y)."""

@@ -152,7 +152,11 @@ def plot_sweep(
             name = names.get(algo, algo)
             label = task if len(algos) == 1 else name if one_task else f"{name}: {task}"
             ax.errorbar(stats.index, stats["mean"], yerr=stats["std"].fillna(0.0), marker="o", capsize=3, label=label)
-    ax.set(xlabel=key, ylabel="score", title=", ".join(names.get(a, a) for a in algos), ylim=SCORE_AXIS)
+    shown = [a for a in algos if a in set(mine["algo"])]
+    title = ", ".join(names.get(a, a) for a in shown) + (
+        f": {mine['task'].iloc[0]}" if one_task and len(algos) > 1 else ""
+    )
+    ax.set(xlabel=key, ylabel="score", title=title, ylim=SCORE_AXIS)
     ax.set_xticks(sorted(mine["value"].unique()))  # the swept values, not fractions between them
     ax.legend(fontsize="small")
     return _save(fig, out_dir, f"sweep_{'-'.join(algos)}_{key}")
