@@ -196,16 +196,22 @@ def _check_run_dir(d: Path) -> None:
 
 
 def _check_sources(sources: Sequence[RunSource]) -> None:
-    """Every dir once (twice would count its rows twice), and a selector names algorithms the dir has."""
+    """Every source a run dir, each given once (twice would count its rows twice)."""
     paths = [s.path.resolve() for s in sources]
     for source, path in zip(sources, paths):
         _check_run_dir(source.path)
         if paths.count(path) > 1:
             raise HarnessError(f"run dir {source.path} is given more than once; give it once (DIR:ALGO,ALGO selects)")
-        held = sorted({cell.name.split("__")[1] for cell in (source.path / "rows").glob("*__*")})
-        missing = sorted((source.algos or set()) - set(held))
-        if missing:
-            raise HarnessError(f"{source}: {source.path} has no {', '.join(missing)} cells (it has {', '.join(held)})")
+
+
+def _selected_rows(source: RunSource) -> list[dict[str, Any]]:
+    """The source's rows of its selected algorithms; a selected algorithm without rows is an error."""
+    rows = list(_read_rows(source.path))
+    held = sorted({row["algo"] for row in rows})
+    missing = sorted((source.algos or set()) - set(held))
+    if missing:
+        raise HarnessError(f"{source}: {source.path} has no {', '.join(missing)} cells (it has {', '.join(held)})")
+    return [row for row in rows if source.keeps(row["algo"])]
 
 
 def _check_one_source_per_cell(frame: pd.DataFrame) -> None:
@@ -224,7 +230,7 @@ def load_results(dirs: Iterable[Path | str | RunSource]) -> pd.DataFrame:
     (cell, step); a cell may come from one run dir only."""
     sources = [run_source(d) for d in dirs]
     _check_sources(sources)
-    rows = [row for s in sources for row in _read_rows(s.path) if s.keeps(row["algo"])]
+    rows = [row for s in sources for row in _selected_rows(s)]
     frame = pd.DataFrame(rows)
     if frame.empty:
         return pd.DataFrame(columns=[*ROW_COLUMNS, "run_dir"])

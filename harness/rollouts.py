@@ -17,6 +17,7 @@ import jax
 import numpy as np
 
 from harness.cell import Budget
+from harness.data.dataset import GoalDataset
 from harness.data.maze import Maze, maze_of, plane_dims
 from harness.data.views import draw_maze_walls, in_wall
 from harness.errors import HarnessError
@@ -89,11 +90,12 @@ def load_state(store: ResultsStore, cell: Cell, step: int | None) -> tuple[Any, 
     return state, saved_step
 
 
-def record_episodes(cell: Cell, budget: Budget, state: Any, step: int, episodes: int) -> list[Episode]:
+def record_episodes(
+    cell: Cell, budget: Budget, state: Any, step: int, episodes: int, dataset: GoalDataset
+) -> list[Episode]:
     """Replay `episodes` evaluation episodes of `cell` at `step` (round-robin over the evaluation
     tasks, with the env seeds its evaluation at that step used)."""
     suite, algo = get_suite(cell.suite), get_algorithm(cell.algo)
-    dataset = suite.dataset(cell.task, cell.profile)
     dims = plane_dims(dataset)
     tasks = suite.eval_tasks(cell.task)
     plan = [(k % len(tasks), k // len(tasks)) for k in range(episodes)]
@@ -170,8 +172,9 @@ def rollouts_report(run_dir: Path, cell_id: str, step: int | None, episodes: int
         raise HarnessError(f"--episodes must be at least 1, got {episodes}")
     cell, budget = load_cell(run_dir, cell_id)
     state, saved_step = load_state(ResultsStore(run_dir), cell, step)
-    recorded = record_episodes(cell, budget, state, saved_step, episodes)
-    maze = maze_of(get_suite(cell.suite).dataset(cell.task, cell.profile).meta)
+    dataset = get_suite(cell.suite).dataset(cell.task, cell.profile)
+    recorded = record_episodes(cell, budget, state, saved_step, episodes, dataset)
+    maze = maze_of(dataset.meta)
     plot_episodes(recorded, maze, f"{cell_id} at step {saved_step}", out)
     lines = [ep.summary(maze) for ep in recorded]
     return "\n".join(
