@@ -258,6 +258,7 @@ def test_a_cell_comes_from_one_run_dir_and_dir_algos_selects(tmp_path: Path) -> 
     text = report.render_report([f"{old}:hiql", rerun], stats=False)
     assert "| pointmaze-medium-navigate | 15.0 ± 7.1 | **60.0 ± 14.1** |" in text  # HIQL: old; RD-HRL: rerun
     assert f"Run {old}:hiql: `harness run (test)`" in text
+    assert f"Run dirs: {old} (hiql), {rerun} (rdhrl)." in text  # the caption names each dir's algorithms
     assert len(load_failures([old])) == 1 and load_failures([f"{old}:hiql"]).empty
     with pytest.raises(HarnessError, match=r"old:hiqI: .*old has no hiqI cells \(it has hiql, rdhrl\)"):
         load_results([f"{old}:hiqI"])

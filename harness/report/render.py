@@ -168,12 +168,24 @@ def to_csv(table: pd.DataFrame) -> str:
 
 
 def report_caption(scores: pd.DataFrame, mode: str, n_seeds: int) -> str:
-    """What the table shows: score definition, statistics, bolding, profiles and run dirs."""
+    """What the table shows: score definition, statistics, bolding, profiles and run dirs.
+
+    With several run dirs each is named with the algorithms the table takes from it, so a table made
+    from ``DIR:ALGO,ALGO`` selections says which dir each column came from.
+    """
     what = MODES[mode]
     profiles = sorted(scores["profile"].unique())
     mixed = " (mixed: the table combines profiles)" if len(profiles) > 1 else ""
     return (
         f"Score = {what}; mean ± std (sample std, ddof=1) over {n_seeds} seeds; bold: ≥ 0.97 × the task's "
         "best measured mean; † marks cells with failed, missing or unfinished seeds (see notes). "
-        f"Profile: {', '.join(profiles)}{mixed}. Run dirs: {', '.join(sorted(scores['run_dir'].unique()))}."
+        f"Profile: {', '.join(profiles)}{mixed}. Run dirs: {_run_dirs(scores)}."
     )
+
+
+def _run_dirs(scores: pd.DataFrame) -> str:
+    """ "D" for one run dir; "D1 (algo, algo), D2 (algo)" for several."""
+    algos = scores.groupby("run_dir")["algo"].unique()
+    if len(algos) == 1:
+        return str(algos.index[0])
+    return ", ".join(f"{d} ({', '.join(sorted(a))})" for d, a in algos.items())
