@@ -46,6 +46,12 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
     echo
     $H report reports/runs/sweep-antmaze-cluster-features reports/runs/main-antmaze-medium:rdhrl --preset sweep:rdhrl --curves --goals --plots $FIG/sweep-antmaze-cluster-features
   fi
+  if [ -n "$(present probe-antmaze-large-categorical)" ]; then
+    echo
+    echo "## Probe: the categorical TI head on antmaze-large-navigate (RD-HRL, 1 seed, against the main table's residual head)"
+    echo
+    $H report reports/runs/probe-antmaze-large-categorical reports/runs/main-antmaze-large:rdhrl --preset sweep:rdhrl --curves --goals
+  fi
   for RUN in $SWEEPS; do
     NAME=$(basename $RUN)
     ALGOS=rdhrl
