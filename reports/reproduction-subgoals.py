@@ -13,11 +13,12 @@ pi^h whose subgoal is barely off s_t gives pi^l nothing to walk towards.
 
 --head ti (RD-HRL): TI's most likely g^TI (the mean of the residual or absolute head, the arg-max
 region of the categorical one; before the near-goal switch to g) against its training target s_z for
-the same (s_t, g) (`rdhrl.ti_batch`'s rule: the first entry of another region >= H steps ahead, or g
-where g comes first; TRE is re-run with the cell's config). In the maze plane it prints the share of
-g^TI inside a wall cell (the data's states are never there); the mean distance from s_t of g^TI, s_z
-and s_{t+H}; the mean cosine of each of those steps with g - s_t (a TI that heads straight at g,
-through walls, keeps a cosine near 1 where the data's route turns away from g); and |g^TI - s_z|.
+the same (s_t, g), from `rdhrl.ti_batch` itself at the cell's ti_target (at the default: the first
+entry of another region >= H steps ahead, or g where g comes first; TRE is re-run with the cell's
+config). In the maze plane it prints the share of g^TI inside a wall cell (the data's states are never
+there); the mean distance from s_t of g^TI, s_z and s_{t+H}; the mean cosine of each of those steps
+with g - s_t (a TI that heads straight at g, through walls, keeps a cosine near 1 where the data's
+route turns away from g); and |g^TI - s_z|.
 """
 
 from __future__ import annotations
@@ -67,12 +68,25 @@ def ti_report(state: Any, data: GoalDataset, idx: np.ndarray, ahead: int) -> lis
     maze, dims, h = maze_of(data.meta), plane_dims(data), state.config.waysteps
     s, goal = jnp.asarray(data.observations[idx]), jnp.asarray(data.observations[idx + ahead])
     g_ti = np.asarray(rdhrl.ti_prediction(state, rdhrl.ti_head_output(state, state.params["ti"], s, goal), goal))
-    tables = rdhrl.prepare(data, state.config).tables
-    z = np.where(tables["far_entry_valid"][idx], tables["far_entry_index"][idx], idx + ahead)
-    z = np.minimum(z, idx + ahead)  # ti_goal_clip: g where g comes first
+    tables = {
+        **rdhrl.prepare(data, state.config).tables,
+        "end_index": data.end_index,
+        "observations": data.observations,
+    }
+    batch = {  # g = s_(t+ahead) on the own trajectory, as a non-random HIQL high-level goal
+        "indices": idx,
+        "high_actor_goal_index": idx + ahead,
+        "high_actor_random": np.zeros(len(idx), bool),
+        "high_actor_goals": data.observations[idx + ahead],
+        "high_actor_targets": data.observations[idx + h],
+    }
+    z = np.asarray(rdhrl.ti_batch(batch, tables, state.config)["ti_target_index"])  # TI's training target s_z
     xy, goal_xy = data.observations[idx][:, dims], data.observations[idx + ahead][:, dims]
-    points = {name: data.observations[i][:, dims] for name, i in (("s_z", z), (f"s_(t+{h})", idx + h))}
-    points = {"g^TI": g_ti[:, dims], **points}
+    points = {
+        "g^TI": g_ti[:, dims],
+        "s_z": data.observations[z][:, dims],
+        f"s_(t+{h})": data.observations[idx + h][:, dims],
+    }
     walls = f"{in_wall(points['g^TI'], maze).mean():.1%}" if maze is not None else "n/a (no maze)"
     dist = ", ".join(f"{k} {mean_dist(v, xy):.2f}" for k, v in points.items())
     cos = ", ".join(f"{k} {cosine(v - xy, goal_xy - xy).mean():.2f}" for k, v in points.items())

@@ -184,7 +184,7 @@ def report_caption(scores: pd.DataFrame, mode: str, n_seeds: int) -> str:
 
 
 def _run_dirs(scores: pd.DataFrame) -> str:
-    """ "D" for one run dir; "D1 (algo, algo), D2 (algo)" for several."""
+    """One run dir: its path. Several: each with its algorithms, as in "D1 (a, b), D2 (c)"."""
     algos = scores.groupby("run_dir")["algo"].unique()
     if len(algos) == 1:
         return str(algos.index[0])
