@@ -29,6 +29,7 @@ from algorithms.common.networks import (
     gaussian_sample,
     length_normalize,
     new_state,
+    with_online_phi,
 )
 from harness.data.samplers import GoalSampling, Tables, hierarchical_batch
 from harness.plugin import Algorithm, Spec
@@ -120,11 +121,13 @@ def pairs(*xs: tuple[jax.Array, jax.Array]) -> tuple[jax.Array, jax.Array]:
 def value_loss(
     value_params: dict, target_params: dict, nets: HierarchicalNets, batch: dict, cfg: HierarchicalConfig
 ) -> tuple[jax.Array, dict]:
-    """Eq. (11) with IQL's expectile loss and the min/mean of the twin target (HIQL)."""
+    """Eq. (11) with IQL's expectile loss and the min/mean of the twin target (HIQL). The target
+    value is OGBench's: Polyak-averaged heads on the online phi (stop-gradient)."""
     b = batch["observations"].shape[0]
     goals = batch["value_goals"]
     obs, goals = pairs((batch["next_observations"], goals), (batch["observations"], goals))
-    target_v = nets.value.apply(target_params, obs, goals)  # one call for both target evaluations
+    target = with_online_phi(target_params, value_params)
+    target_v = nets.value.apply(target, obs, goals)  # one call for both target evaluations
     next_v1, next_v2 = target_v[0, :b], target_v[1, :b]
     v_t = target_v[:, b:].mean(0)
     discount_mask = cfg.discount * batch["masks"]

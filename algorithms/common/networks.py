@@ -125,6 +125,21 @@ def polyak(target: dict, online: dict, tau: float) -> dict:
     return jax.tree.map(lambda t, o: t * (1.0 - tau) + o * tau, target, online)
 
 
+def target_part(module_params: dict) -> dict:
+    """What a target network keeps of a module: everything but the goal representation phi.
+
+    OGBench's target value has no phi of its own: it reads the online phi (`target_value` reuses
+    `goal_rep` in impls/agents/hiql.py), so only the value heads are Polyak-averaged."""
+    return {"params": {k: v for k, v in module_params["params"].items() if k != "goal_rep"}}
+
+
+def with_online_phi(target: dict, online: dict) -> dict:
+    """The target network's parameters with the online phi (under stop-gradient) put back in, as OGBench's."""
+    if "goal_rep" not in online["params"]:
+        return target
+    return {"params": {**target["params"], "goal_rep": jax.lax.stop_gradient(online["params"]["goal_rep"])}}
+
+
 @struct.dataclass
 class AgentState:
     """Parameters, target parameters and optimiser state of a JAX plugin; `config` is static."""
@@ -140,12 +155,13 @@ class AgentState:
 
 
 def apply_gradients(state: AgentState, grads: dict, lr: float, target_keys: Sequence[str], tau: float) -> AgentState:
-    """One Adam step on all parameters, then Polyak-average the modules in `target_keys`."""
+    """One Adam step on all parameters; the modules in `target_keys` are Polyak-averaged towards the
+    parameters *before* the step, as OGBench's `target_update` reads `self.network.params`."""
     updates, opt_state = optax.adam(lr).update(grads, state.opt_state, state.params)
     params = optax.apply_updates(state.params, updates)
     target = dict(state.target_params)
     for k in target_keys:
-        target[k] = polyak(state.target_params[k], params[k], tau)
+        target[k] = polyak(state.target_params[k], target_part(state.params[k]), tau)
     return state.replace(params=params, target_params=target, opt_state=opt_state, step=state.step + 1)
 
 
@@ -160,7 +176,7 @@ def new_state(
 ) -> AgentState:
     return AgentState(
         params=params,
-        target_params={k: jax.tree.map(jnp.copy, params[k]) for k in target_keys},  # own buffers
+        target_params={k: jax.tree.map(jnp.copy, target_part(params[k])) for k in target_keys},  # own buffers
         opt_state=optax.adam(lr).init(params),
         step=jnp.zeros((), jnp.int32),
         config=config,
