@@ -116,19 +116,27 @@ class Evaluator:
         (result,) = self.evaluate(policy, self.cell_seeds)
         return result
 
-    def evaluate(self, policy: Policy, seeds: Sequence[int]) -> list[Evaluation]:
-        """Evaluate `seeds` (some of the evaluator's; a group policy's seeds, in its order) at once."""
+    def env_seeds(self, seeds: Sequence[int]) -> list[int]:
+        """The env seed of every episode of the next evaluation of `seeds`, in plan order per seed."""
+        return [episode_seed(s, i, e, self.count) for s in seeds for i, _, e in self.plan]
+
+    def episodes(self, policy: Policy, seeds: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+        """One evaluation of `seeds`: each episode's final progress and env steps, as `env_seeds` orders them."""
         envs = [env for s in seeds for env in self.envs[s]]
-        env_seeds = [episode_seed(s, i, e, self.count) for s in seeds for i, _, e in self.plan]
         keys = jnp.stack([jax.random.PRNGKey(episode_seed(s, 0, 0, self.count)) for s in seeds])
         progress, steps = rollout_steps(
             policy,
             envs,
             [t for _, t, _ in self.plan] * len(seeds),
-            env_seeds,
+            self.env_seeds(seeds),
             keys if policy.seeds is not None else keys[0],
         )
         self.count += 1
+        return progress, steps
+
+    def evaluate(self, policy: Policy, seeds: Sequence[int]) -> list[Evaluation]:
+        """Evaluate `seeds` (some of the evaluator's; a group policy's seeds, in its order) at once."""
+        progress, steps = self.episodes(policy, seeds)
         blocks = zip(progress.reshape(len(seeds), -1), steps.reshape(len(seeds), -1))
         return [self._evaluation(p, int(n.sum())) for p, n in blocks]
 

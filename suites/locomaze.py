@@ -273,6 +273,13 @@ def eval_tasks() -> tuple[EvalTask, ...]:
     return tuple(EvalTask(f"task{k}", {"task_id": k}) for k in range(1, NUM_EVAL_TASKS + 1))
 
 
+def seeded_reset(env: Any, seed: int, options: dict[str, Any]) -> tuple[np.ndarray, dict[str, Any]]:
+    """Reset an OGBench maze env so that the episode depends on `seed` alone."""
+    np.random.seed(seed % (2**31))  # OGBench's start/goal noise uses np.random
+    env.action_space.seed(seed)  # the random steps before the goal observation is taken
+    return env.reset(seed=seed, options=options)
+
+
 class LocoMazeEvalEnv:
     """EvalEnv over an OGBench maze: the goal fed to the agent is the env's goal observation."""
 
@@ -282,9 +289,7 @@ class LocoMazeEvalEnv:
         self.maze = maze
 
     def reset(self, task: EvalTask, seed: int) -> tuple[np.ndarray, np.ndarray]:
-        np.random.seed(seed % (2**31))  # OGBench's start/goal noise uses np.random
-        self.env.action_space.seed(seed)  # the random steps before the goal observation is taken
-        ob, info = self.env.reset(seed=seed, options=task.options)
+        ob, info = seeded_reset(self.env, seed, task.options)
         return ob.astype(np.float32), np.asarray(info["goal"], np.float32)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool]:

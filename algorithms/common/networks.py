@@ -50,7 +50,8 @@ class GoalRepresentation(nn.Module):
 
 
 def length_normalize(x: jax.Array) -> jax.Array:
-    return x / (jnp.linalg.norm(x, axis=-1, keepdims=True) + 1e-6) * jnp.sqrt(x.shape[-1])
+    """x scaled to norm sqrt(dim), exactly as OGBench's LengthNormalize (no epsilon)."""
+    return x / jnp.linalg.norm(x, axis=-1, keepdims=True) * jnp.sqrt(x.shape[-1])
 
 
 class GoalValue(nn.Module):
