@@ -21,7 +21,7 @@ from harness.data.dataset import GoalDataset
 from harness.data.maze import Maze, maze_of, plane_dims
 from harness.data.views import draw_maze_walls, in_wall
 from harness.errors import HarnessError
-from harness.evaluate import episode_seed, rollout
+from harness.evaluate import episode_seed, rollout_steps
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore
 from harness.train import load_checkpoint, make_policy
@@ -90,6 +90,13 @@ def load_state(store: ResultsStore, cell: Cell, step: int | None) -> tuple[Any, 
     return state, saved_step
 
 
+def success_steps(progress: np.ndarray, steps: np.ndarray) -> list[int | None]:
+    """The step each episode succeeded at, None where it did not. The verdict is the env's own success
+    signal, the final progress `rollout_steps` returns and the evaluator scores (1.0: goal reached),
+    not when the episode ended: every episode may succeed, and one may end early without success."""
+    return [int(n) if p >= 1.0 else None for p, n in zip(progress, steps)]
+
+
 def record_episodes(
     cell: Cell, budget: Budget, state: Any, step: int, episodes: int, dataset: GoalDataset
 ) -> list[Episode]:
@@ -105,7 +112,7 @@ def record_episodes(
     frames: list[tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]] = []
     policy = make_policy(algo, state)
     goals = np.stack([env.reset(tasks[i], s)[1] for env, (i, _), s in zip(envs, plan, seeds)])
-    rollout(
+    progress, steps = rollout_steps(
         policy,
         envs,
         [tasks[i] for i, _ in plan],
@@ -114,11 +121,10 @@ def record_episodes(
         recorder=lambda obs, targets, done: frames.append((obs, targets, done)),
     )
     out = []
-    for k, (i, _) in enumerate(plan):
+    for k, ((i, _), success) in enumerate(zip(plan, success_steps(progress, steps))):
         alive = [f for f in frames if not f[2][k]]
         xy = np.stack([f[0][k, dims] for f in alive])
         targets = {name: np.stack([f[1][name][k, dims] for f in alive]) for name in (alive[0][1] if alive else {})}
-        success = len(alive) if len(alive) < len(frames) else None
         out.append(Episode(tasks[i].name, xy, goals[k, dims], targets, success))
     return out
 

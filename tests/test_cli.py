@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tests.test_grid import SMOKE, harness
@@ -185,3 +186,75 @@ def test_dry_run_prints_each_cells_resolved_config_and_runs_nothing(tmp_path: Pa
     rdhrl = next(line for line in lines if line.startswith("pointmaze-giant-stitch__rdhrl__lr-1e-4__seed1"))
     for field in ('"lr": 0.0001', '"discount": 0.995', '"n_clusters": 66', '"high_p_randomgoal": 0.5'):
         assert field in rdhrl, field
+
+
+class _ScriptedEnv:
+    """An EvalEnv whose episode ends after `ends_at` steps, with the success signal (progress 1.0) or without."""
+
+    max_episode_steps = 10
+
+    def __init__(self) -> None:
+        self.ends_at, self.succeeds, self.t = 0, False, 0
+
+    def reset(self, task, seed: int):  # noqa: ANN001, ANN201
+        self.ends_at, self.succeeds = task.options["ends_at"], task.options["succeeds"]
+        self.t = 0
+        return np.zeros(2, np.float32), np.ones(2, np.float32)
+
+    def step(self, action: np.ndarray):  # noqa: ANN201
+        self.t += 1
+        over = self.t >= min(self.ends_at, self.max_episode_steps)
+        return np.full(2, self.t, np.float32), float(over and self.succeeds), over
+
+
+class _ScriptedSuite:
+    def __init__(self, tasks: list[tuple[int, bool]]) -> None:
+        self.tasks = tasks
+
+    def eval_tasks(self, task: str):  # noqa: ANN201
+        from harness.suite import EvalTask
+
+        return tuple(EvalTask(f"task{i + 1}", {"ends_at": n, "succeeds": s}) for i, (n, s) in enumerate(self.tasks))
+
+    def make_env(self, task: str) -> _ScriptedEnv:
+        return _ScriptedEnv()
+
+
+class _StillPolicy:
+    targets: dict[str, np.ndarray] = {}
+    seeds = None
+
+    def reset(self, obs: np.ndarray, goals: np.ndarray) -> None:
+        pass
+
+    def __call__(self, obs: np.ndarray, goals: np.ndarray, key) -> np.ndarray:  # noqa: ANN001
+        return np.zeros_like(obs)
+
+
+@pytest.mark.parametrize(
+    "tasks, expected",
+    [
+        ([(3, True), (5, True)], [3, 5]),  # all succeed: the last to finish succeeded too
+        ([(4, False), (5, True)], [None, 5]),  # an episode that ends early without the success signal failed
+        ([(3, True), (99, False)], [3, None]),  # one that runs out of steps failed
+    ],
+)
+def test_rollouts_verdict_is_the_envs_success_signal(
+    tasks: list[tuple[int, bool]], expected: list[int | None], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An episode succeeded where the env said so (final progress 1.0, what the evaluator scores), at
+    the step it did; never inferred from which episode ended last."""
+    from types import SimpleNamespace
+
+    from harness import rollouts
+    from harness.cell import Budget
+    from harness.results import Cell
+
+    monkeypatch.setattr(rollouts, "get_suite", lambda name: _ScriptedSuite(tasks))
+    monkeypatch.setattr(rollouts, "get_algorithm", lambda name: None)
+    monkeypatch.setattr(rollouts, "make_policy", lambda algo, state: _StillPolicy())
+    dataset = SimpleNamespace(meta={}, goal_index=np.array([0, 1]))
+    cell = Cell("scripted", "scripted-task", "still", 0, "smoke")
+    episodes = rollouts.record_episodes(cell, Budget(200, 100, 1), None, 100, len(tasks), dataset)
+    assert [ep.success_step for ep in episodes] == expected
+    assert [len(ep.xy) for ep in episodes] == [min(n, _ScriptedEnv.max_episode_steps) for n, _ in tasks]
