@@ -34,15 +34,22 @@ has the measurements behind the defaults):
     the target is g itself, as HIQL's pi^h target is s_{min(t+H, g)}; TI thus learns to hand g
     to pi^h near the goal, and no near-goal switch is needed (direct_goal_steps = 0).
   * ti_head: "absolute" (literal) = a unit-std Gaussian over s_z; "residual" (default) = the same
-    around s + Delta(s, g); "categorical" = a softmax over Z + {g} ("TI selects z in Z"), whose
-    choice is that region's representative entry state (region_medoids) or g.
-  * ti_weighting: "beta-d" (literal) = exp(beta^d A^TI) (beta = ti_alpha, beta^d capped at
-    TI_TEMPERATURE_CAP); "per-step" (default) = exp(ti_alpha A^TI / d), the advantage per step of
+    around s + Delta(s, g); "categorical" = a softmax over Z + {g} ("TI selects z in Z", App. G.10's
+    distribution over regions), whose choice is a region (or g); what pi^h receives for a region is
+    a concrete state of it, `ti_entry`: "nearest" (default) = the region's entry state in the data
+    nearest the agent in the cluster features (x-y on the mazes), "medoid" = its one representative
+    entry (region_medoids). The categorical head's goal-clip rows (class g) weigh 1: their advantage
+    TE(g, g) - TE(s_t, g) is the largest possible by construction and would pull the head towards g.
+  * ti_weighting: "beta-d" (literal) = exp(beta^d A^TI) (beta = ti_alpha, None = the task's AWR
+    temperature high_alpha, Eq. 10's beta being Eq. 3's; beta^d capped at TI_TEMPERATURE_CAP);
+    "per-step" (default) = exp(ti_alpha A^TI / d), the advantage per step of
     the macro-step, so near and far right-way targets are weighed alike. Both clip at 100 (HIQL).
   * Acting holds g^TI (App. E, Fig. 5: a new target once the old one is reached): it is re-planned
     after ti_hold_steps (None = H; which also ends a stall) or once V says it is within
     ti_reached_steps; ti_hold_steps = 0 re-plans every step. The categorical head never re-chooses
-    the region the agent last entered. direct_goal_steps > 0 restores a V-based near-goal switch.
+    the region the agent last entered, and re-plans once the agent is in the region it chose (the
+    nearest cluster centre in the cluster features). direct_goal_steps > 0 restores a V-based
+    near-goal switch.
 
 Other choices where the paper is silent:
   * TRE's K-Means features (`cluster_features`, Eq. 5 says "states"): "goal" (default) = the suite's
@@ -112,6 +119,7 @@ TI_TEMPERATURE_CAP = 1e4  # cap on beta^d (Eq. 10) so beta > 1 and long d cannot
 TI_TARGETS = ("next-entry", "region-h", "2H")
 TI_HEADS = ("absolute", "residual", "categorical")
 TI_WEIGHTINGS = ("beta-d", "per-step")
+TI_ENTRIES = ("nearest", "medoid")
 CLUSTER_FEATURES = ("goal", "full", "xy")
 
 
@@ -126,9 +134,11 @@ class RDHRLConfig(hiql.HierarchicalConfig):
     # TE (Eq. 8-9) and TI (Eq. 10)
     te_hidden_dims: tuple[int, ...] = (512, 512, 512)
     ti_hidden_dims: tuple[int, ...] = (256, 256)
-    ti_alpha: float = 10.0  # beta of Eq. 10 ("beta-d": exp(beta^d A^TI)); "per-step": exp(ti_alpha * A^TI / d)
+    ti_alpha: float | None = 10.0  # beta of Eq. 10 ("beta-d": exp(beta^d A^TI)); None = high_alpha
+    # "per-step": exp(ti_alpha * A^TI / d)
     ti_weighting: str = "per-step"  # "beta-d" (Eq. 10 literally) | "per-step" (A^TI normalised by d)
     ti_head: str = "residual"  # "absolute" (Gaussian over s_z) | "residual" (s + Delta) | "categorical"
+    ti_entry: str = "nearest"  # categorical: a region's g^TI = its entry nearest the agent | its "medoid"
     ti_goal_clip: bool = True  # g itself is the TI target when the own trajectory reaches g before s_z
     te_expectile: float = 0.7
     te_reward: str = "negative"  # "negative": HIQL's -1 per step over the macro-step; "paper": Eq. 9's {0, 1}
@@ -153,6 +163,7 @@ def validate(cfg: RDHRLConfig) -> None:
         ("ti_target", cfg.ti_target, TI_TARGETS),
         ("ti_head", cfg.ti_head, TI_HEADS),
         ("ti_weighting", cfg.ti_weighting, TI_WEIGHTINGS),
+        ("ti_entry", cfg.ti_entry, TI_ENTRIES),
     ):
         if value not in valid:
             raise HarnessError(f"{name} must be one of {', '.join(valid)}; got {value!r}")
@@ -261,6 +272,8 @@ def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
         **info,
         **auto,
         "region_states": obs[medoids].astype(np.float32),
+        "entry_states": obs[skeleton.entry_index].astype(np.float32),  # every region entry of the data
+        "entry_class": tables["region_class"][skeleton.entry_region],
         "goal_dims": goal_dims,
         "cluster_dims": dims,
         "cluster_centers": clustering.centers.astype(np.float32),
@@ -349,6 +362,8 @@ def init(key: jax.Array, spec: Spec, config: RDHRLConfig) -> AgentState:
         "cluster_dims": dims,
         "cluster_centers": jnp.asarray(spec.prepared.get("cluster_centers", np.zeros((0, len(dims)))), jnp.float32),
         "region_class": jnp.asarray(spec.prepared.get("region_class", np.zeros(0)), jnp.int32),
+        "entry_states": jnp.asarray(spec.prepared.get("entry_states", region_states), jnp.float32),
+        "entry_class": jnp.asarray(spec.prepared.get("entry_class", np.arange(region_states.shape[0])), jnp.int32),
     }
     return new_state(params, ["value", "te"], config.lr, config, spec.obs_dim, spec.action_dim, constants=constants)
 
@@ -512,16 +527,35 @@ def ti_head_output(state: AgentState, params: dict, obs: jax.Array, goals: jax.A
     return obs + out if state.config.ti_head == "residual" else out
 
 
-def ti_choice(state: AgentState, out: jax.Array, goals: jax.Array, classes: jax.Array) -> jax.Array:
-    """g^TI for categorical `classes`: the region's representative entry state, or g (last class)."""
-    region_states = state.constants["region_states"]
-    n = region_states.shape[0]
-    return jnp.where((classes == n)[..., None], goals, region_states[jnp.minimum(classes, n - 1)])
+def medoid_entry(state: AgentState, classes: jax.Array) -> jax.Array:
+    """Each region class's one representative entry state (region_medoids)."""
+    return state.constants["region_states"][classes]
 
 
-def ti_prediction(state: AgentState, out: jax.Array, goals: jax.Array) -> jax.Array:
-    """The most likely g^TI (the mean, or the representative of the arg-max class)."""
-    return ti_choice(state, out, goals, jnp.argmax(out, -1)) if state.config.ti_head == "categorical" else out
+def nearest_entry(state: AgentState, obs: jax.Array, classes: jax.Array) -> jax.Array:
+    """The entry state of region `classes` (per row) in the data nearest `obs` in the cluster features."""
+    dims, entries = state.constants["cluster_dims"], state.constants["entry_states"]
+    dist = jnp.square(obs[..., dims][..., None, :] - entries[:, dims]).sum(-1)
+    dist = jnp.where(state.constants["entry_class"] == classes[..., None], dist, jnp.inf)
+    return entries[jnp.argmin(dist, -1)]
+
+
+def ti_choice(state: AgentState, obs: jax.Array, goals: jax.Array, classes: jax.Array) -> jax.Array:
+    """g^TI for categorical `classes` at `obs`: a state of the chosen region (`ti_entry`), or g (last class)."""
+    n = state.constants["region_states"].shape[0]
+    regions = jnp.minimum(classes, n - 1)
+    if state.config.ti_entry == "nearest":
+        entry = nearest_entry(state, obs, regions)
+    else:
+        entry = medoid_entry(state, regions)
+    return jnp.where((classes == n)[..., None], goals, entry)
+
+
+def ti_prediction(state: AgentState, obs: jax.Array, out: jax.Array, goals: jax.Array) -> jax.Array:
+    """The most likely g^TI (the mean, or the state of the arg-max class)."""
+    if state.config.ti_head == "categorical":
+        return ti_choice(state, obs, goals, jnp.argmax(out, -1))
+    return out
 
 
 def ti_weights(adv: jax.Array, distance: jax.Array, cfg: RDHRLConfig) -> jax.Array:
@@ -529,9 +563,10 @@ def ti_weights(adv: jax.Array, distance: jax.Array, cfg: RDHRLConfig) -> jax.Arr
     advantage per step of the macro-step, so far and near right-way targets are weighed alike);
     clipped at 100 as HIQL's."""
     d = jnp.maximum(distance, 1).astype(jnp.float32)
+    beta = cfg.high_alpha if cfg.ti_alpha is None else cfg.ti_alpha
     if cfg.ti_weighting == "per-step":
-        return awr_weights(adv / d, cfg.ti_alpha)
-    return awr_weights(adv, jnp.minimum(jnp.power(cfg.ti_alpha, d), TI_TEMPERATURE_CAP))
+        return awr_weights(adv / d, beta)
+    return awr_weights(adv, jnp.minimum(jnp.power(beta, d), TI_TEMPERATURE_CAP))
 
 
 def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
@@ -550,17 +585,25 @@ def ti_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, di
     else:
         v = hiql.goal_values(nets.hier, jax.lax.stop_gradient(params["value"]), *stacked)
     adv = v[:b] - v[b:]
-    weights = ti_weights(adv, batch["ti_distance"], cfg)
+    adv_weights = ti_weights(adv, batch["ti_distance"], cfg)
+    to_goal = batch["ti_to_goal"] * mask
     out = ti_head_output(state, params["ti"], obs, goals)
+    extra = {}
     if cfg.ti_head == "categorical":
+        weights = jnp.where(to_goal > 0, 1.0, adv_weights)  # class g: no advantage (see the docstring)
         log_prob = jnp.take_along_axis(jax.nn.log_softmax(out), batch["ti_label"][:, None], -1)[:, 0]
+        extra = entry_errors(state, obs, s_z, batch["ti_label"], mask * (1.0 - to_goal))
     else:
+        weights = adv_weights
         log_prob = gaussian_log_prob(out, s_z)
     loss = -masked_mean(weights * log_prob, mask)
     dims = state.constants["goal_dims"]
-    error = jnp.linalg.norm((ti_prediction(state, out, goals) - s_z)[:, dims], axis=-1)
+    error = jnp.linalg.norm((ti_prediction(state, obs, out, goals) - s_z)[:, dims], axis=-1)
     stay = jnp.linalg.norm((obs - s_z)[:, dims], axis=-1)
     return loss, {
+        **extra,
+        "ti_goal_weight_share": (weights * to_goal).sum() / jnp.maximum((weights * mask).sum(), 1e-12),
+        "ti_goal_adv_weight_share": (adv_weights * to_goal).sum() / jnp.maximum((adv_weights * mask).sum(), 1e-12),
         "ti_loss": loss,
         "ti_adv": masked_mean(adv, mask),
         "ti_weight": masked_mean(weights, mask),
@@ -572,6 +615,18 @@ def ti_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, di
         "ti_fallback_frac": batch["ti_fallback"].mean(),
         "ti_valid_frac": mask.mean(),
         "ti_goal_frac": batch["ti_to_goal"].mean(),
+    }
+
+
+def entry_errors(state: AgentState, obs: jax.Array, s_z: jax.Array, label: jax.Array, rows: jax.Array) -> dict:
+    """How far each rule's state for the *true* region (the label) lies from the true s_z, in the
+    cluster features, on `rows` (region targets): the categorical head's placement error alone."""
+    dims = state.constants["cluster_dims"]
+    n = state.constants["region_states"].shape[0]
+    regions = jnp.minimum(label, n - 1)
+    return {
+        f"ti_{name}_entry_error": masked_mean(jnp.linalg.norm((entry - s_z)[:, dims], axis=-1), rows)
+        for name, entry in (("nearest", nearest_entry(state, obs, regions)), ("medoid", medoid_entry(state, regions)))
     }
 
 
@@ -631,31 +686,37 @@ def decision_target(
     key: jax.Array,
     temperature: jax.Array | float,
     exclude: jax.Array | None = None,
-) -> jax.Array:
+) -> tuple[jax.Array, jax.Array]:
     """g^TI ~ TI(. | s, g) (Eq. 7; the mean or arg-max class at temperature 0), or g itself where
-    V says g is within direct_goal_steps. `exclude` (categorical): a region class per row that
-    may not be chosen (-1: none), the region last entered, as in training's "region-h" targets."""
+    V says g is within direct_goal_steps; and the chosen class (categorical: a region, |Z| = g;
+    -1 for the Gaussian heads). `exclude` (categorical): a region class per row that may not be
+    chosen (-1: none), the region last entered, as in training's "region-h" targets."""
     cfg = state.config
     out = ti_head_output(state, state.params["ti"], obs, goal)
+    n = state.constants["region_states"].shape[0]
     if cfg.ti_head == "categorical":
         if exclude is not None:
             out = jnp.where(jnp.arange(out.shape[-1]) == exclude[..., None], -jnp.inf, out)
         sampled = jax.random.categorical(key, out / jnp.maximum(temperature, 1e-6))
-        g_ti = ti_choice(state, out, goal, jnp.where(temperature > 0, sampled, jnp.argmax(out, -1)))
+        classes = jnp.where(temperature > 0, sampled, jnp.argmax(out, -1))
+        g_ti = ti_choice(state, obs, goal, classes)
     else:
+        classes = jnp.full(obs.shape[:-1], -1, jnp.int32)
         g_ti = gaussian_sample(key, out, temperature)
     limit = 2 * cfg.waysteps if cfg.direct_goal_steps is None else cfg.direct_goal_steps
     if limit > 0:
         near = steps_to_goal(state, obs, goal) <= limit
         g_ti = jnp.where(near[..., None], goal, g_ti)
-    return g_ti
+        classes = jnp.where(near & (classes >= 0), n, classes)
+    return g_ti, classes
 
 
 def act_init(state: AgentState, obs: jax.Array, goal: jax.Array) -> dict[str, jax.Array]:
-    """Per-episode memory: the held g^TI, how many steps it has been held (full: plan at once) and
-    the region class last entered (-1: none yet)."""
+    """Per-episode memory: the held g^TI and its class (-1: a Gaussian head's), how many steps it has
+    been held (full: plan at once) and the region class last entered (-1: none yet)."""
     return {
         "target": jnp.asarray(goal, jnp.float32),
+        "target_class": jnp.full(obs.shape[:1], -1, jnp.int32),
         "age": jnp.full(obs.shape[:1], max(hold_steps(state.config), 1), jnp.int32),
         "last_region": jnp.full(obs.shape[:1], -1, jnp.int32),
     }
@@ -673,28 +734,41 @@ def hold_steps(cfg: RDHRLConfig) -> int:
     return cfg.waysteps if cfg.ti_hold_steps is None else cfg.ti_hold_steps
 
 
+def reached(state: AgentState, memory: dict, obs: jax.Array, here: jax.Array) -> jax.Array:
+    """Whether the held g^TI counts as reached. Categorical: the agent is in the region it chose
+    (`here`, its region in the cluster features); Gaussian heads: V says g^TI is within
+    ti_reached_steps."""
+    if state.config.ti_head == "categorical":
+        return (here >= 0) & (here == memory["target_class"])
+    return steps_to_goal(state, obs, memory["target"]) <= state.config.ti_reached_steps
+
+
 def act_step(
     state: AgentState, memory: dict, obs: jax.Array, goal: jax.Array, key: jax.Array, temperature: jax.Array | float
 ) -> tuple[jax.Array, dict, dict[str, jax.Array]]:
     """Eq. 7 / Algorithm 2 with a held decision-level target (App. E, Fig. 5: a new g^TI once the
     old one is reached): re-plan g^TI when ti_hold_steps have passed (which also ends a stall) or,
-    with holding, when V says the held g^TI is within ti_reached_steps; then g^h = pi^h(s, g^TI),
-    a = pi^l(s, g^h). ti_hold_steps = 0 re-plans every step. The categorical TI never re-chooses
-    the region the agent last entered (training's "region-h" targets never are that region)."""
+    with holding, once the held g^TI is `reached`; then g^h = pi^h(s, g^TI), a = pi^l(s, g^h).
+    ti_hold_steps = 0 re-plans every step. The categorical TI never re-chooses the region the
+    agent last entered (training's "region-h" targets never are that region)."""
     cfg = state.config
     if not cfg.use_ti:  # RD-HRL-TI: HIQL's acting on the task goal
         return hiql.act_towards(state, obs, goal, key, temperature), memory, {}
     k_ti, k_act = jax.random.split(key)
+    categorical = cfg.ti_head == "categorical"
+    here = region_of(state, obs) if categorical else None
     replan = memory["age"] >= hold_steps(cfg)
-    if hold_steps(cfg) > 0 and cfg.ti_reached_steps > 0:
-        replan = replan | (steps_to_goal(state, obs, memory["target"]) <= cfg.ti_reached_steps)
-    last = memory["last_region"]
-    if cfg.ti_head == "categorical":
-        here = region_of(state, obs)
-        last = jnp.where(here >= 0, here, last)
-    planned = decision_target(state, obs, goal, k_ti, temperature, last if cfg.ti_head == "categorical" else None)
+    if hold_steps(cfg) > 0 and (categorical or cfg.ti_reached_steps > 0):
+        replan = replan | reached(state, memory, obs, here)
+    last = jnp.where(here >= 0, here, memory["last_region"]) if categorical else memory["last_region"]
+    planned, classes = decision_target(state, obs, goal, k_ti, temperature, last if categorical else None)
     target = jnp.where(replan[:, None], planned, memory["target"])
-    memory = {"target": target, "age": jnp.where(replan, 1, memory["age"] + 1), "last_region": last}
+    memory = {
+        "target": target,
+        "target_class": jnp.where(replan, classes, memory["target_class"]),
+        "age": jnp.where(replan, 1, memory["age"] + 1),
+        "last_region": last,
+    }
     if cfg.use_high_policy:
         actions = hiql.act_towards(state, obs, target, k_act, temperature)
     else:  # RD-HRL-HP: pi^l directly on phi(s, g^TI) (the raw g^TI where there is no representation)
@@ -760,7 +834,7 @@ RDHRL_PAPER = _algorithm(
         ti_goal_clip=False,
         ti_head="absolute",
         ti_weighting="beta-d",
-        ti_alpha=1.0,
+        ti_alpha=None,  # beta = the task's AWR temperature (Eq. 10's beta is Eq. 3's)
         te_reward="paper",
         ti_hold_steps=0,
     ),

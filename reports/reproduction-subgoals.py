@@ -67,7 +67,7 @@ def ti_report(state: Any, data: GoalDataset, idx: np.ndarray, ahead: int) -> lis
         raise SystemExit("this cell has no TI (use_ti=False)")
     maze, dims, h = maze_of(data.meta), plane_dims(data), state.config.waysteps
     s, goal = jnp.asarray(data.observations[idx]), jnp.asarray(data.observations[idx + ahead])
-    g_ti = np.asarray(rdhrl.ti_prediction(state, rdhrl.ti_head_output(state, state.params["ti"], s, goal), goal))
+    g_ti = np.asarray(rdhrl.ti_prediction(state, s, rdhrl.ti_head_output(state, state.params["ti"], s, goal), goal))
     tables = {
         **rdhrl.prepare(data, state.config).tables,
         "end_index": data.end_index,

@@ -302,48 +302,124 @@ def test_rdhrl_acts_towards_the_ti_target() -> None:
     for head in ("absolute", "residual", "categorical"):
         state = _state("rdhrl", ti_head=head, ti_hold_steps=0)
         out = rdhrl.ti_head_output(state, state.params["ti"], OBS, GOALS)
-        g_ti = rdhrl.ti_prediction(state, out, GOALS)
+        g_ti = rdhrl.ti_prediction(state, OBS, out, GOALS)
         if head == "residual":
             np.testing.assert_allclose(g_ti, OBS + rdhrl.state_networks(state).ti.apply(state.params["ti"], OBS, GOALS))
         if head == "categorical":
             assert out.shape == (6, 4)  # three regions and g
-            g_ti = rdhrl.decision_target(state, OBS, GOALS, jax.random.split(KEY)[0], 0.0, rdhrl.region_of(state, OBS))
+            key = jax.random.split(KEY)[0]
+            g_ti, _ = rdhrl.decision_target(state, OBS, GOALS, key, 0.0, rdhrl.region_of(state, OBS))
         np.testing.assert_allclose(
             act(state, OBS, GOALS, KEY, 0.0), act_towards(state, OBS, g_ti, k_act, 0.0), atol=1e-6
         )
     # the task goal replaces g^TI where V says it is within direct_goal_steps (untrained V ~ 0: 0 steps)
     near = _state("rdhrl", ti_head="residual", direct_goal_steps=100)
     target = jax.jit(rdhrl.decision_target)
-    np.testing.assert_array_equal(target(near, OBS, GOALS, KEY, 0.0), GOALS)
+    np.testing.assert_array_equal(target(near, OBS, GOALS, KEY, 0.0)[0], GOALS)
     params = jax.tree.map(lambda x: x, near.params)  # V ~ -1000: far beyond 100 steps, so g^TI is kept
     params["value"]["params"]["heads"]["Dense_2"]["bias"] = jnp.full((2, 1), -1000.0)
     far = near.replace(params=params)
-    g_ti = rdhrl.ti_prediction(far, rdhrl.ti_head_output(far, params["ti"], OBS, GOALS), GOALS)
-    np.testing.assert_allclose(target(far, OBS, GOALS, KEY, 0.0), g_ti, atol=1e-6)
+    g_ti = rdhrl.ti_prediction(far, OBS, rdhrl.ti_head_output(far, params["ti"], OBS, GOALS), GOALS)
+    np.testing.assert_allclose(target(far, OBS, GOALS, KEY, 0.0)[0], g_ti, atol=1e-6)
 
 
 def test_categorical_ti_chooses_a_region_or_the_goal() -> None:
-    state = _state("rdhrl", ti_head="categorical")
     logits = jnp.array([[5.0, 0, 0, 0], [0, 0, 5.0, 0], [0, 0, 0, 5.0]])
     goals = jnp.full((3, 2), 7.0)
-    np.testing.assert_array_equal(rdhrl.ti_prediction(state, logits, goals), [[1, 1], [9, 9], [7, 7]])
-    out = jax.jit(rdhrl.decision_target)(state, OBS, GOALS, KEY, 0.0)  # arg-max class at temperature 0
+    medoid = _state("rdhrl", ti_head="categorical", ti_entry="medoid")
+    np.testing.assert_array_equal(rdhrl.ti_prediction(medoid, goals, logits, goals), [[1, 1], [9, 9], [7, 7]])
+    out, _ = jax.jit(rdhrl.decision_target)(medoid, OBS, GOALS, KEY, 0.0)  # arg-max class at temperature 0
     candidates = np.concatenate([REGION_STATES[None].repeat(6, 0), np.asarray(GOALS)[:, None]], axis=1)
     assert all(any(np.allclose(o, c) for c in cs) for o, cs in zip(np.asarray(out), candidates))
 
 
 def test_categorical_ti_never_rechooses_the_last_region() -> None:
-    """Acting mirrors the region-h targets: the region the agent last entered is masked out."""
+    """Acting mirrors the region-h targets: the region the agent last entered is masked out, even
+    where TI's logits favour it most."""
     state = _state("rdhrl", ti_head="categorical", ti_hold_steps=0)
     obs = jnp.array([[1.2, 0.9], [5.1, 5.0], [14.0, 15.0]])  # in regions 0 and 1, and in cluster 3 (no region)
     np.testing.assert_array_equal(rdhrl.region_of(state, obs), [0, 1, -1])
     goals = jnp.full((3, 2), 7.0)
-    memory = rdhrl.act_init(state, obs, goals)
-    memory["last_region"] = jnp.array([-1, -1, 2])  # the third row last entered region 2
-    _, memory, targets = rdhrl.act_step(state, memory, obs, goals, KEY, 0.0)
-    np.testing.assert_array_equal(memory["last_region"], [0, 1, 2])
-    for row, region in enumerate([0, 1, 2]):
-        assert not np.allclose(targets["g^TI"][row], REGION_STATES[region])
+    for region in range(3):
+        params = jax.tree.map(lambda x: x, state.params)
+        params["ti"]["params"]["Dense_0"]["bias"] = 50.0 * (jnp.arange(4) == region)  # TI wants `region`
+        biased = state.replace(params=params)
+        memory = rdhrl.act_init(biased, obs, goals)
+        memory["last_region"] = jnp.array([-1, -1, region])
+        _, memory, targets = rdhrl.act_step(biased, memory, obs, goals, KEY, 0.0)
+        np.testing.assert_array_equal(memory["last_region"], [0, 1, region])
+        for row, last in enumerate([0, 1, region]):
+            chose_it = np.allclose(targets["g^TI"][row], REGION_STATES[region])
+            assert chose_it == (last != region), (region, row)
+
+
+ENTRY_SPEC = Spec(  # regions 0 and 1 entered at two places each in the data, region 2 at one
+    2,
+    2,
+    {
+        **SPEC.prepared,
+        "entry_states": np.array([[0.0, 1.0], [2.0, 1.0], [5.0, 4.0], [6.0, 6.0], [9.0, 9.0]], np.float32),
+        "entry_class": np.array([0, 0, 1, 1, 2], np.int32),
+    },
+)
+
+
+def _entry_state(**overrides) -> object:
+    cfg = config("rdhrl", ti_head="categorical", direct_goal_steps=0, **overrides)
+    return rdhrl.init(jax.random.PRNGKey(0), ENTRY_SPEC, cfg)
+
+
+def test_categorical_ti_places_the_chosen_regions_nearest_entry() -> None:
+    """What pi^h receives for a chosen region is its data entry nearest the agent (x-y), or g."""
+    obs = jnp.array([[3.0, 1.0], [-1.0, 1.0], [7.0, 7.0], [7.0, 7.0]])
+    classes = jnp.array([0, 0, 1, 3])  # 3 = |Z|: the goal
+    goals = jnp.full((4, 2), 20.0)
+    near = rdhrl.ti_choice(_entry_state(), obs, goals, classes)
+    np.testing.assert_array_equal(near, [[2, 1], [0, 1], [6, 6], [20, 20]])
+    medoid = rdhrl.ti_choice(_entry_state(ti_entry="medoid"), obs, goals, classes)
+    np.testing.assert_array_equal(medoid, [[1, 1], [1, 1], [5, 5], [20, 20]])
+
+
+def test_categorical_ti_replans_once_in_the_chosen_region() -> None:
+    """The reached test is in the cluster features: being in the chosen region re-plans at once;
+    anywhere else g^TI is held (an untrained V, which calls every target near, plays no part)."""
+    state = _entry_state(ti_hold_steps=100)
+    step = jax.jit(rdhrl.act_step)
+    start = jnp.array([[15.0, 15.0], [15.0, 15.0]])  # cluster 3: in no region
+    goals = jnp.full((2, 2), 7.0)
+    memory = rdhrl.act_init(state, start, goals)
+    _, memory, _ = step(state, memory, start, goals, KEY, 0.0)  # plans at once (age starts full)
+    memory["target_class"] = jnp.array([1, 1])
+    _, memory, _ = step(state, memory, jnp.array([[5.1, 5.0], [14.0, 15.0]]), goals, KEY, 0.0)
+    np.testing.assert_array_equal(memory["age"], [1, 2])  # row 0 entered region 1: re-planned; row 1 held
+
+
+def test_categorical_goal_rows_weigh_one() -> None:
+    """Goal-clip rows (class g) are imitated with weight 1, whatever TE's advantage says."""
+    state = _perturb(_state("rdhrl", ti_head="categorical"), "te")
+    batch = {
+        "observations": OBS,
+        "high_actor_goals": GOALS,
+        "ti_targets": GOALS,
+        "ti_valid": jnp.ones(6),
+        "ti_distance": jnp.full(6, 10),
+        "ti_label": jnp.full(6, 3),
+        "ti_to_goal": jnp.ones(6),
+        "ti_fallback": jnp.zeros(6),
+    }
+    loss, metrics = rdhrl.ti_loss(state.params, state, batch)
+    out = rdhrl.ti_head_output(state, state.params["ti"], OBS, GOALS)
+    np.testing.assert_allclose(loss, -jax.nn.log_softmax(out)[:, 3].mean(), rtol=1e-6)
+    assert abs(float(metrics["ti_adv"])) > 0.1  # the advantage weights would not have been 1
+    np.testing.assert_allclose(metrics["ti_goal_weight_share"], 1.0)
+
+
+def test_literal_ti_weights_use_the_tasks_awr_temperature() -> None:
+    """rdhrl-paper: Eq. 10's exp(beta^d A) with beta = the task's AWR temperature (high_alpha)."""
+    adv, d = jnp.array([1e-3, -1e-3, 1e-4]), jnp.array([2, 3, 9])
+    cfg = config("rdhrl-paper", high_alpha=3.0)
+    beta_d = np.minimum(3.0 ** np.array([2, 3, 9]), rdhrl.TI_TEMPERATURE_CAP)
+    np.testing.assert_allclose(rdhrl.ti_weights(adv, d, cfg), np.exp(beta_d * np.asarray(adv)), rtol=1e-5)
 
 
 def test_ti_target_is_held_until_the_hold_limit() -> None:
@@ -357,7 +433,7 @@ def test_ti_target_is_held_until_the_hold_limit() -> None:
         for t in range(8):
             obs = OBS + t
             _, memory, targets = step(state, memory, obs, GOALS, KEY, 0.0)
-            fresh = jax.jit(rdhrl.decision_target)(state, obs, GOALS, jax.random.split(KEY)[0], 0.0)
+            fresh, _ = jax.jit(rdhrl.decision_target)(state, obs, GOALS, jax.random.split(KEY)[0], 0.0)
             held.append(np.asarray(targets["g^TI"]))
             if t in replans:
                 np.testing.assert_allclose(held[-1], fresh, atol=1e-6)
@@ -373,7 +449,7 @@ def test_ti_target_is_replanned_once_reached() -> None:
     _, memory, _ = rdhrl.act_step(state, memory, OBS, GOALS, KEY, 0.0)
     _, memory, targets = rdhrl.act_step(state, memory, OBS + 1, GOALS, KEY, 0.0)
     np.testing.assert_allclose(
-        targets["g^TI"], rdhrl.decision_target(state, OBS + 1, GOALS, jax.random.split(KEY)[0], 0.0), atol=1e-6
+        targets["g^TI"], rdhrl.decision_target(state, OBS + 1, GOALS, jax.random.split(KEY)[0], 0.0)[0], atol=1e-6
     )
     assert int(memory["age"].max()) == 1
 
