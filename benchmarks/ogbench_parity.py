@@ -340,7 +340,10 @@ def evaluation_parity(run_dir: Path, cell_id: str, step: int | None, episodes: i
     env_seeds = ours.env_seeds([cell.seed])
     progress, lengths = ours.episodes(make_policy(algo, state), [cell.seed])
     agent = HarnessAgent(make_policy(algo, state))
-    env = SeededResets(gymnasium.make(f"{cell.task}-v0"), env_seeds, agent.reset)
+    env_id = f"{cell.task.rsplit('-', 1)[0]}-v0"  # OGBench's env of a dataset: its name without the dataset type
+    if env_id not in gymnasium.registry:
+        raise HarnessError(f"OGBench registers no env {env_id} for {cell.task}")
+    env = SeededResets(gymnasium.make(env_id), env_seeds, agent.reset)
     theirs = []
     for task in ours.eval_tasks:
         _, trajs, _ = evaluate(agent, env, task.options["task_id"], {"discrete": False}, episodes)
