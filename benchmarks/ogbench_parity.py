@@ -10,7 +10,8 @@ array, the largest over arrays; and the largest absolute difference of any one p
 
 With `--checkpoint RUN_DIR --cell CELL_ID`, one trained checkpoint is also scored by OGBench's
 `utils.evaluation.evaluate` on OGBench's registered env (`TASK-v0`, its own time limit) and by this
-project's `Evaluator`, each episode reset with the env seed the evaluator gives it; per-episode
+project's `Evaluator`, each episode reset with the env seed the evaluator gives it (those of the
+grid's own evaluation at the checkpoint's step, whose stored score is printed beside); per-episode
 success and length are compared.
 
   python benchmarks/ogbench_parity.py --ogbench-impls PATH/ogbench/impls [--task pointmaze-medium-navigate]
@@ -23,6 +24,7 @@ does not import, `ogbench_loop.distrax_stand_in` supplies the one distribution t
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -333,10 +335,13 @@ def evaluation_parity(run_dir: Path, cell_id: str, step: int | None, episodes: i
     from harness.rollouts import load_cell, load_state
     from harness.train import make_policy
 
-    cell, _ = load_cell(run_dir, cell_id)
+    cell, budget = load_cell(run_dir, cell_id)
     state, at = load_state(ResultsStore(run_dir), cell, step)
     algo, suite = get_algorithm(cell.algo), get_suite(cell.suite)
-    ours = Evaluator(suite, cell.task, episodes, cell.seed)
+    ours = Evaluator(suite, cell.task, episodes or budget.eval_episodes, cell.seed)
+    if at in budget.eval_steps():  # the env seeds of the grid's own evaluation at that step
+        ours.count = budget.eval_steps().index(at)
+    episodes = len(ours.plan) // len(ours.eval_tasks)
     env_seeds = ours.env_seeds([cell.seed])
     progress, lengths = ours.episodes(make_policy(algo, state), [cell.seed])
     agent = HarnessAgent(make_policy(algo, state))
@@ -362,6 +367,9 @@ def evaluation_parity(run_dir: Path, cell_id: str, step: int | None, episodes: i
     ours_score = 100 * float(np.mean(progress))
     theirs_score = 100 * float(np.mean([s for s, _ in theirs]))
     lines.append(f"same outcome and length: {same}/{len(theirs)}; success {ours_score:.1f} % vs {theirs_score:.1f} %")
+    row = ResultsStore(run_dir).row_path(cell, at)
+    if row.is_file() and episodes == budget.eval_episodes:
+        lines.append(f"the grid's row at step {at} (the same env seeds): {json.loads(row.read_text())['score']:.1f} %")
     return lines
 
 
@@ -372,13 +380,13 @@ def main() -> None:
     p.add_argument("--suite", default="pointmaze")
     p.add_argument("--profile", default="cpu")
     p.add_argument("--algos", default="hiql,gciql,gcbc")
-    p.add_argument("--steps", type=int, default=100)
+    p.add_argument("--steps", type=int, default=100, help="lockstep updates (0: skip the lockstep check)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--x64", action="store_true", help="run both updates in float64 (rounding out of the way)")
     p.add_argument("--checkpoint", type=Path, help="a run dir with a trained cell's checkpoint")
     p.add_argument("--cell", help="the cell id in --checkpoint")
     p.add_argument("--step", type=int, help="the checkpoint's step (default: the latest)")
-    p.add_argument("--episodes", type=int, default=10, help="episodes per evaluation task")
+    p.add_argument("--episodes", type=int, help="episodes per evaluation task (default: the cell's budget)")
     args = p.parse_args()
     jax.config.update("jax_enable_x64", args.x64)
     try:
@@ -386,7 +394,7 @@ def main() -> None:
         precision = "float64" if args.x64 else "float32"
         print(f"{jax.devices()[0]}; {args.task} ({args.profile} config and data), {args.steps} updates, {precision}")
         header = None
-        for name in args.algos.split(","):
+        for name in args.algos.split(",") if args.steps > 0 else []:  # --steps 0: the evaluation check only
             if name not in MAPPINGS:
                 raise HarnessError(f"no OGBench mapping for {name!r}; choose from {', '.join(MAPPINGS)}")
             rows = lockstep(name, args.task, args.suite, args.profile, args.steps, args.seed)
