@@ -8,6 +8,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=reports/hiql-target-tables.md
 .venv/bin/python - > $OUT <<'PY'
+from pathlib import Path
+
 import pandas as pd
 
 from harness.report import final_scores, paired_comparison
@@ -20,6 +22,7 @@ ARMS = {
     "new": [R + "hiql-target-new-pointmaze", R + "hiql-target-new-antmaze"],
 }
 TASKS = ["pointmaze-large-navigate", "antmaze-medium-navigate"]
+ARMS = {arm: [d for d in dirs if (Path(d.split(":")[0]) / "rows").is_dir()] for arm, dirs in ARMS.items()}  # rows so far
 
 
 def rows(arm: str) -> pd.DataFrame:
@@ -38,6 +41,7 @@ for mode, title in (("final", "final evaluation"), ("mean", "mean over the evalu
     print(f"\n## Scored by the {title}\n")
     print("| task | seed | old | new |\n|---|---:|---:|---:|")
     wide = scores.pivot_table(index=["task", "seed"], columns="overrides", values="score")
+    wide = wide.reindex(columns=["target=old", "target=new"])
     for (task, seed), r in wide.iterrows():
         print(f"| {task} | {seed} | {r['target=old']:.1f} | {r['target=new']:.1f} |")
     print("\n| task | old (mean ± std) | new (mean ± std) | pairs | new − old (95% CI) | p |")
@@ -55,6 +59,7 @@ print("\n## Learning curves (mean over seeds at each evaluation)\n")
 curve = both.groupby(["task", "overrides", "step"])["score"].agg(["mean", "count"]).reset_index()
 for task in TASKS:
     part = curve[curve["task"] == task].pivot_table(index="step", columns="overrides", values="mean")
+    part = part.reindex(columns=["target=old", "target=new"])
     print(f"{task}:\n\n| step | old | new |\n|---:|---:|---:|")
     for step, r in part.iterrows():
         print(f"| {step} | {r['target=old']:.1f} | {r['target=new']:.1f} |")
