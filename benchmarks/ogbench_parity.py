@@ -313,20 +313,29 @@ class SeededResets(gymnasium.Wrapper):
 
 
 class HarnessAgent:
-    """OGBench's agent interface (`sample_actions`) over a harness evaluation policy (temperature 0)."""
+    """OGBench's agent interface (`sample_actions`) over a harness evaluation policy (temperature 0).
 
-    def __init__(self, policy: Any) -> None:
-        self.policy = policy
+    With `rows` > 1, episode k's observation is fed as row k of a `rows`-row batch (the other rows are
+    copies), the shape in which the harness evaluator computes it: XLA rounds a row the same way only
+    in the same shape, and the ant's dynamics grow a 4e-7 action difference into another episode."""
+
+    def __init__(self, policy: Any, rows: int = 1) -> None:
+        self.policy, self.rows, self.episode = policy, rows, -1
+
+    def _batch(self, x: np.ndarray) -> np.ndarray:
+        return np.repeat(np.asarray(x, np.float32)[None], self.rows, axis=0)
 
     def reset(self, ob: np.ndarray, goal: np.ndarray) -> None:
-        self.policy.reset(ob[None].astype(np.float32), np.asarray(goal, np.float32)[None])
+        self.episode += 1
+        self.policy.reset(self._batch(ob), self._batch(goal))
 
     def sample_actions(self, observations: np.ndarray, goals: np.ndarray, seed: jax.Array, temperature: float) -> Any:
-        obs = np.asarray(observations, np.float32)[None]
-        return self.policy(obs, np.asarray(goals, np.float32)[None], seed)[0]
+        return self.policy(self._batch(observations), self._batch(goals), seed)[self.episode % self.rows]
 
 
-def evaluation_parity(run_dir: Path, cell_id: str, step: int | None, episodes: int) -> list[str]:
+def evaluation_parity(
+    run_dir: Path, cell_id: str, step: int | None, episodes: int | None, single_row: bool
+) -> list[str]:
     """Per-episode (success, length) of one checkpoint in both evaluators, on the same env seeds."""
     from utils.evaluation import evaluate  # OGBench's
 
@@ -344,7 +353,7 @@ def evaluation_parity(run_dir: Path, cell_id: str, step: int | None, episodes: i
     episodes = len(ours.plan) // len(ours.eval_tasks)
     env_seeds = ours.env_seeds([cell.seed])
     progress, lengths = ours.episodes(make_policy(algo, state), [cell.seed])
-    agent = HarnessAgent(make_policy(algo, state))
+    agent = HarnessAgent(make_policy(algo, state), 1 if single_row else len(env_seeds))
     env_id = f"{cell.task.rsplit('-', 1)[0]}-v0"  # OGBench's env of a dataset: its name without the dataset type
     if env_id not in gymnasium.registry:
         raise HarnessError(f"OGBench registers no env {env_id} for {cell.task}")
@@ -355,7 +364,7 @@ def evaluation_parity(run_dir: Path, cell_id: str, step: int | None, episodes: i
         theirs += [(float(t["info"][-1]["success"]), len(t["action"])) for t in trajs]
     lines = [
         f"checkpoint {cell_id} at step {at}; {len(env_seeds)} episodes ({episodes} per task), env seeds "
-        f"{env_seeds[0]}..{env_seeds[-1]}",
+        f"{env_seeds[0]}..{env_seeds[-1]}; OGBench's loop feeds the policy {agent.rows}-row batches",
         "| episode | env seed | harness: success, steps | OGBench evaluate: success, steps | same |",
         "|---:|---:|---|---|---|",
     ]
@@ -386,6 +395,7 @@ def main() -> None:
     p.add_argument("--checkpoint", type=Path, help="a run dir with a trained cell's checkpoint")
     p.add_argument("--cell", help="the cell id in --checkpoint")
     p.add_argument("--step", type=int, help="the checkpoint's step (default: the latest)")
+    p.add_argument("--single-row", action="store_true", help="OGBench's loop calls the policy on one row")
     p.add_argument("--episodes", type=int, help="episodes per evaluation task (default: the cell's budget)")
     args = p.parse_args()
     jax.config.update("jax_enable_x64", args.x64)
@@ -406,7 +416,8 @@ def main() -> None:
         if args.checkpoint is not None:
             if not args.cell:
                 raise HarnessError("--checkpoint needs --cell CELL_ID")
-            print("\n".join(evaluation_parity(args.checkpoint, args.cell, args.step, args.episodes)))
+            lines = evaluation_parity(args.checkpoint, args.cell, args.step, args.episodes, args.single_row)
+            print("\n".join(lines))
     except HarnessError as exc:
         sys.exit(f"ogbench_parity: {exc}")
 

@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
-LOG_2PI = float(jnp.log(2.0 * jnp.pi))
+LOG_2PI = 1.8378770351409912  # log(2 pi) as float32 jnp.log gives it (a literal: no JAX work at import)
 AWR_WEIGHT_CLIP = 100.0  # HIQL / OGBench clip exp(beta * A) at 100
 
 
