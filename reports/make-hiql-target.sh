@@ -55,6 +55,13 @@ for mode, title in (("final", "final evaluation"), ("mean", "mean over the evalu
             f"| {task} | {cells[0]} | {cells[1]} | {line.pairs} | {line.mean_diff:+.1f} "
             f"[{line.ci_low:+.1f}, {line.ci_high:+.1f}] | {line.p_value:.3f} |"
         )
+print("\n## Per evaluation goal at the final evaluation (mean success over seeds, %)\n")
+final = both[both["final"].astype(bool)]
+goals = sorted(c for c in both.columns if c.startswith("task/"))
+print("| task | target | " + " | ".join(g.removeprefix("task/") for g in goals) + " |")
+print("|---|---|" + "---:|" * len(goals))
+for (task, arm), part in final.groupby(["task", "overrides"]):
+    print(f"| {task} | {arm.removeprefix('target=')} | " + " | ".join(f"{part[g].mean():.0f}" for g in goals) + " |")
 print("\n## Learning curves (mean over seeds at each evaluation)\n")
 curve = both.groupby(["task", "overrides", "step"])["score"].agg(["mean", "count"]).reset_index()
 for task in TASKS:
