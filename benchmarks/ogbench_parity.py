@@ -63,45 +63,40 @@ class Mapping:
     ogbench_config: Callable[[Any], dict[str, Any]]
 
 
+VALUE_FIELDS = (
+    "lr",
+    "batch_size",
+    "value_hidden_dims",
+    "actor_hidden_dims",
+    "layer_norm",
+    "discount",
+    "tau",
+    "expectile",
+)
+HIQL_FIELDS = ("low_alpha", "high_alpha", "rep_dim", "value_p_curgoal", "value_p_trajgoal", "value_p_randomgoal")
+
+
+def _same_named(c: Any, names: tuple[str, ...]) -> dict[str, Any]:
+    """The config fields OGBench's config calls by the same name."""
+    return {name: getattr(c, name) for name in names}
+
+
 def _hiql_config(c: Any) -> dict[str, Any]:
     return {
-        "lr": c.lr,
-        "batch_size": c.batch_size,
-        "value_hidden_dims": c.value_hidden_dims,
-        "actor_hidden_dims": c.actor_hidden_dims,
-        "layer_norm": c.layer_norm,
-        "discount": c.discount,
-        "tau": c.tau,
-        "expectile": c.expectile,
-        "low_alpha": c.low_alpha,
-        "high_alpha": c.high_alpha,
+        **_same_named(c, VALUE_FIELDS + HIQL_FIELDS),
         "subgoal_steps": c.waysteps,
-        "rep_dim": c.rep_dim,
-        "value_p_curgoal": c.value_p_curgoal,
-        "value_p_trajgoal": c.value_p_trajgoal,
-        "value_p_randomgoal": c.value_p_randomgoal,
         "actor_p_trajgoal": 1.0 - c.high_p_randomgoal,
         "actor_p_randomgoal": c.high_p_randomgoal,
     }
 
 
 def _gciql_config(c: Any) -> dict[str, Any]:
-    return {
-        "lr": c.lr,
-        "batch_size": c.batch_size,
-        "value_hidden_dims": c.value_hidden_dims,
-        "actor_hidden_dims": c.actor_hidden_dims,
-        "layer_norm": c.layer_norm,
-        "discount": c.discount,
-        "tau": c.tau,
-        "expectile": c.expectile,
-        "alpha": c.alpha,
-        "actor_loss": "awr",  # HIQL's GC-IQL baseline (OGBench's default is DDPG+BC)
-    }
+    # actor_loss: HIQL's GC-IQL baseline uses AWR (OGBench's default is DDPG+BC)
+    return {**_same_named(c, (*VALUE_FIELDS, "alpha")), "actor_loss": "awr"}
 
 
 def _gcbc_config(c: Any) -> dict[str, Any]:
-    return {"lr": c.lr, "batch_size": c.batch_size, "actor_hidden_dims": c.actor_hidden_dims}
+    return _same_named(c, ("lr", "batch_size", "actor_hidden_dims"))
 
 
 MAPPINGS = {
