@@ -162,7 +162,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         note = default_tasks(get_suite(args.suite))[1]
         if note:
             print(note, flush=True)
-    cells = expand_cells(args.suite, tasks, algos, seeds, args.profile, args.set or [])
+    # A run resolves the configs after it has started Ray (harness.grid); a dry run starts nothing.
+    cells = expand_cells(args.suite, tasks, algos, seeds, args.profile, args.set or [], resolve=args.dry_run)
     if args.dry_run:
         print(dry_run_lines(cells, args.steps, args.eval_every, args.eval_episodes))
         return 0
@@ -178,6 +179,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         eval_episodes=args.eval_episodes,
         quiet=args.quiet,
         seed_group=args.seed_group,
+        take_over=args.take_over,
     )
     return run_grid(cells, opts, sys.argv[1:])
 
@@ -198,6 +200,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         goals=args.goals,
         costs=args.costs,
         tasks=_csv(args.tasks) if args.tasks else None,
+        allow_mixed_data=args.allow_mixed_data,
     )
     if args.output:
         Path(args.output).write_text(text)
@@ -271,6 +274,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--eval-every", type=int, help="override the profile's evaluation interval")
     run.add_argument("--eval-episodes", type=int, help="override the profile's episodes per evaluation task")
     run.add_argument("--quiet", action="store_true")
+    run.add_argument(
+        "--take-over",
+        action="store_true",
+        help="take over a run dir held by a driver on another host that has died (this host cannot check it)",
+    )
     run.add_argument("--dry-run", action="store_true", help="print each cell's resolved budget and config; run nothing")
     run.set_defaults(func=cmd_run)
 
@@ -304,6 +312,11 @@ def build_parser() -> argparse.ArgumentParser:
         default="final",
         choices=["final", "best", "mean"],
         help="a run's score: its final evaluation, its best one, or the mean over its evaluations (curve area)",
+    )
+    rep.add_argument(
+        "--allow-mixed-data",
+        action="store_true",
+        help="pool cells of one task and column trained on different data (different dataset fingerprints)",
     )
     rep.add_argument("--rows", default="task", choices=["task", "algo"])
     rep.add_argument(

@@ -1,6 +1,9 @@
 """The seed x task x algorithm grid, scheduled with Ray (a local Ray by default, a cluster by address).
 
-Each task's dataset and each distinct `prepare` result are made once on the driver and shared with
+One driver holds a run dir at a time (`harness.hold`). The driver starts Ray before it loads any
+algorithm plugin: loading one may start JAX's thread pools, and Ray forks its processes (a fork of a
+multithreaded process can deadlock; JAX warns of it). Each task's dataset (and its fingerprint, recorded
+per cell in the manifest) and each distinct `prepare` result are made once on the driver and shared with
 every cell through Ray's object store. Seeds of one (task, algorithm, config) run as seed groups of
 up to K cells, one Ray task each (one vmapped program, one lockstep evaluator; see
 `harness.cell.run_group`). Cells write their rows into the run directory themselves (for a
@@ -18,17 +21,21 @@ import platform
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
 from harness.cell import Budget, budget_for, prepare, resolve_config, run_group
+from harness.data.dataset import fingerprint
+from harness.environment import lock_status
 from harness.errors import HarnessError
+from harness.hold import hold_run_dir
 from harness.plugin import Algorithm
-from harness.registry import get_algorithm, get_suite
-from harness.results import Cell, ResultsStore
+from harness.registry import check_algorithm_names, get_algorithm, get_suite
+from harness.results import Cell, ResultsStore, data_hashes, manifest_records
 from harness.suite import default_tasks
 
 # Each cell gets `cpus` cores: XLA/BLAS thread pools are sized to match so cells do not oversubscribe.
@@ -72,9 +79,16 @@ def parse_sets(sets: Sequence[str], algos: Sequence[str]) -> dict[str, list[tupl
 
 
 def expand_cells(
-    suite: str, tasks: Sequence[str], algos: Sequence[str], seeds: Sequence[int], profile: str, sets: Sequence[str] = ()
+    suite: str,
+    tasks: Sequence[str],
+    algos: Sequence[str],
+    seeds: Sequence[int],
+    profile: str,
+    sets: Sequence[str] = (),
+    resolve: bool = True,
 ) -> list[Cell]:
-    """All cells of the grid, each config override combination validated up front."""
+    """All cells of the grid, each config override combination validated up front (`resolve`; `run_grid`
+    validates them itself, after it has started Ray)."""
     axes = parse_sets(sets, algos)
     cells = []
     for task, algo in itertools.product(tasks, algos):
@@ -83,15 +97,16 @@ def expand_cells(
             overrides = tuple(zip(keys, combo))
             for seed in seeds:
                 cell = Cell(suite, task, algo, seed, profile, overrides)
-                resolve_config(cell)  # unknown field / bad value: one line, before anything runs
+                if resolve:
+                    resolve_config(cell)  # unknown field / bad value: one line, before anything runs
                 cells.append(cell)
     return cells
 
 
 def validate(suite_name: str, tasks: Sequence[str] | None, algos: Sequence[str], profile: str) -> list[str]:
+    """The tasks to run; HarnessError for an unknown suite, algorithm, profile or task. Loads no algorithm."""
     suite = get_suite(suite_name)
-    for algo in algos:
-        get_algorithm(algo)
+    check_algorithm_names(list(algos))
     if profile not in suite.profiles:
         raise HarnessError(f"unknown profile {profile!r} for suite {suite_name}; valid: {', '.join(suite.profiles)}")
     chosen = list(tasks) if tasks else list(default_tasks(suite)[0])
@@ -129,11 +144,14 @@ def git_revision(root: Path = Path(__file__).resolve().parent.parent) -> str:
 
 
 def manifest(cells: Sequence[Cell], budgets: dict[str, Budget], argv: Sequence[str]) -> dict[str, Any]:
+    """The run's record: command, revision, versions (and whether they are the locked set), machine, and
+    each cell's resolved config and budget (`with_data` adds the data each cell trains on)."""
     return {
         "command": " ".join(["harness", *argv]),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "git_revision": git_revision(),
         "versions": _versions(),
+        "lock": lock_status(),
         "machine": {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()},
         "cells": {
             c.cell_id: {"cell": asdict(c), "config": asdict(resolve_config(c)), "budget": asdict(budgets[c.cell_id])}
@@ -142,21 +160,41 @@ def manifest(cells: Sequence[Cell], budgets: dict[str, Budget], argv: Sequence[s
     }
 
 
+def with_data(record: dict[str, Any], cells: Sequence[Cell], prints: Mapping[str, dict[str, Any]]) -> dict[str, Any]:
+    """The record with each cell's dataset fingerprint (`harness.data.dataset.fingerprint`, by task) as its
+    entry's `data`; cells whose task has none here (finished before this driver: no data loaded) get none."""
+    entries = dict(record["cells"])
+    for c in cells:
+        if c.task in prints:
+            entries[c.cell_id] = {**entries[c.cell_id], "data": prints[c.task]}
+    return {**record, "cells": entries}
+
+
 def check_resumable(store: ResultsStore, record: dict[str, Any]) -> None:
     """A cell already in DIR must be resumed with the config and budget it started with."""
-    path = store.root / "manifest.json"
-    if not path.exists():
-        return
-    earlier = json.loads(path.read_text()).get("cells", {})
-    resumes = store.root / "manifest-resumes.jsonl"
-    for line in resumes.read_text().splitlines() if resumes.exists() else []:
-        earlier.update(json.loads(line).get("cells", {}))
+    earlier: dict[str, Any] = {}
+    for r in manifest_records(store.root):
+        earlier.update(r.get("cells", {}))
     for cell_id, entry in record["cells"].items():
         before = earlier.get(cell_id)
-        if before is not None and json.loads(json.dumps(entry, default=str)) != before:
+        same = {k: v for k, v in json.loads(json.dumps(entry, default=str)).items() if k != "data"}
+        if before is not None and same != {k: v for k, v in before.items() if k != "data"}:
             raise HarnessError(
                 f"cell {cell_id} in {store.root} was started with another config or budget "
                 f"(see its manifest.json); use a new --out to run the changed config"
+            )
+
+
+def check_same_data(store: ResultsStore, record: dict[str, Any]) -> None:
+    """A cell already in DIR must be resumed on the data it started on (where both are recorded)."""
+    before = data_hashes(manifest_records(store.root))
+    for cell_id, entry in record["cells"].items():
+        now = entry.get("data", {}).get("arrays")
+        other = sorted(before.get(cell_id, set()) - {now})
+        if now and other:
+            raise HarnessError(
+                f"cell {cell_id} in {store.root} was started on other data (dataset {other[0]}, now {now}): "
+                "its task's dataset changed since; use a new --out"
             )
 
 
@@ -214,6 +252,7 @@ class GridOptions:
     eval_episodes: int | None = None
     quiet: bool = False
     seed_group: int | None = None
+    take_over: bool = False  # take over a run dir held by a driver on another host (cannot be checked)
 
 
 def _thread_env(cpus: float) -> dict[str, str]:
@@ -225,29 +264,14 @@ def _thread_env(cpus: float) -> dict[str, str]:
     return env
 
 
-def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> int:
-    """Run every unfinished cell; return 0 if all finished, 1 if any failed."""
+@contextmanager
+def local_ray(opts: GridOptions, needed: bool) -> Iterator[None]:
+    """Ray for the grid's cells while the block runs (none where nothing is left to run)."""
+    if not needed:
+        yield
+        return
     import ray
 
-    from harness.progress import GridProgress
-
-    size, why = seed_group_size(opts.seed_group, opts.gpus, len({c.seed for c in cells}))
-    store = ResultsStore(opts.out)
-    budgets = {c.cell_id: budget_for(c, opts.train_steps, opts.eval_every, opts.eval_episodes) for c in cells}
-    record = {**manifest(cells, budgets, argv), "seed_group": size}  # K: numbers match across K to rounding
-    check_resumable(store, record)
-    store.write_manifest(record)
-    todo = [c for c in cells if not store.is_done(c)]
-    groups = seed_groups(todo, size)
-    print(
-        f"grid: {len(cells)} cells, {len(todo)} to run in {len(groups)} Ray tasks; seed groups of up to {size} ({why})",
-        file=sys.stderr,
-        flush=True,
-    )
-    view = GridProgress(store, cells, quiet=opts.quiet)
-    if not todo:
-        view.finish()
-        return 0
     ray.init(
         address=opts.address,
         include_dashboard=False,
@@ -256,35 +280,73 @@ def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> i
         runtime_env={"env_vars": _thread_env(opts.cpus)},
     )
     try:
-        local = {c.task: get_suite(c.suite).dataset(c.task, c.profile) for c in todo}  # once per task
-        datasets = {task: ray.put(data) for task, data in local.items()}
-        configs = {c.cell_id: resolve_config(c) for c in todo}  # each cell resolved once here
-        keys = {c.cell_id: prepare_key(c.task, get_algorithm(c.algo), configs[c.cell_id]) for c in todo}
-        prepared: dict[str, Any] = {}
-        for c in todo:  # once per distinct (task, prepare, fields it reads)
-            if keys[c.cell_id] not in prepared:
-                prepared[keys[c.cell_id]] = ray.put(prepare(get_algorithm(c.algo), local[c.task], configs[c.cell_id]))
-        remote = ray.remote(num_cpus=opts.cpus, num_gpus=opts.gpus, max_retries=0)(_group_task)
-
-        def submit(group: list[Cell]) -> Any:
-            c = group[0]
-            return remote.remote(group, str(opts.out), datasets[c.task], prepared[keys[c.cell_id]], budgets[c.cell_id])
-
-        pending = {submit(g): (g, 0) for g in groups}
-        while pending:
-            ready, _ = ray.wait(list(pending), timeout=1.0)
-            view.refresh(running=[c for g, _ in pending.values() for c in g])
-            for ref in ready:
-                group, attempt = pending.pop(ref)
-                try:
-                    failed = ray.get(ref)
-                except Exception as exc:  # worker crashed (e.g. killed for memory)
-                    failed = [c for c in group if not store.is_done(c)]
-                    for c in failed:
-                        store.mark_failed(c, f"worker died: {type(exc).__name__}", {"error_type": type(exc).__name__})
-                if failed and attempt < opts.retries:
-                    pending[submit(failed)] = (failed, attempt + 1)
-        view.finish()
+        yield
     finally:
         ray.shutdown()
+
+
+def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> int:
+    """Run every unfinished cell; return 0 if all finished, 1 if any failed. Holds `opts.out` meanwhile.
+
+    Order matters: the hold first (a second driver is refused before it starts anything), then Ray, then
+    whatever loads algorithm plugins (resolving configs, seed groups), so no JAX thread runs while Ray forks."""
+    store = ResultsStore(opts.out)
+    with hold_run_dir(store.root, " ".join(["harness", *argv]), opts.take_over):
+        todo = [c for c in cells if not store.is_done(c)]
+        with local_ray(opts, needed=bool(todo)):
+            return _drive(cells, todo, store, opts, argv)
+
+
+def _drive(cells: Sequence[Cell], todo: list[Cell], store: ResultsStore, opts: GridOptions, argv: Sequence[str]) -> int:
+    import ray
+
+    from harness.progress import GridProgress
+
+    size, why = seed_group_size(opts.seed_group, opts.gpus, len({c.seed for c in cells}))
+    budgets = {c.cell_id: budget_for(c, opts.train_steps, opts.eval_every, opts.eval_episodes) for c in cells}
+    # resolves every cell's config: an unknown field or bad value fails here, in one line, before anything is written
+    record = {**manifest(cells, budgets, argv), "seed_group": size}  # K: numbers match across K to rounding
+    check_resumable(store, record)
+    groups = seed_groups(todo, size)
+    print(
+        f"grid: {len(cells)} cells, {len(todo)} to run in {len(groups)} Ray tasks; seed groups of up to {size} ({why})",
+        file=sys.stderr,
+        flush=True,
+    )
+    local = {c.task: get_suite(c.suite).dataset(c.task, c.profile) for c in todo}  # once per task
+    record = with_data(record, cells, {task: fingerprint(data) for task, data in local.items()})
+    check_same_data(store, record)
+    store.write_manifest(record)
+    view = GridProgress(store, cells, quiet=opts.quiet)
+    if not todo:
+        view.finish()
+        return 0
+    datasets = {task: ray.put(data) for task, data in local.items()}
+    configs = {c.cell_id: resolve_config(c) for c in todo}  # each cell resolved once here
+    keys = {c.cell_id: prepare_key(c.task, get_algorithm(c.algo), configs[c.cell_id]) for c in todo}
+    prepared: dict[str, Any] = {}
+    for c in todo:  # once per distinct (task, prepare, fields it reads)
+        if keys[c.cell_id] not in prepared:
+            prepared[keys[c.cell_id]] = ray.put(prepare(get_algorithm(c.algo), local[c.task], configs[c.cell_id]))
+    remote = ray.remote(num_cpus=opts.cpus, num_gpus=opts.gpus, max_retries=0)(_group_task)
+
+    def submit(group: list[Cell]) -> Any:
+        c = group[0]
+        return remote.remote(group, str(opts.out), datasets[c.task], prepared[keys[c.cell_id]], budgets[c.cell_id])
+
+    pending = {submit(g): (g, 0) for g in groups}
+    while pending:
+        ready, _ = ray.wait(list(pending), timeout=1.0)
+        view.refresh(running=[c for g, _ in pending.values() for c in g])
+        for ref in ready:
+            group, attempt = pending.pop(ref)
+            try:
+                failed = ray.get(ref)
+            except Exception as exc:  # worker crashed (e.g. killed for memory)
+                failed = [c for c in group if not store.is_done(c)]
+                for c in failed:
+                    store.mark_failed(c, f"worker died: {type(exc).__name__}", {"error_type": type(exc).__name__})
+            if failed and attempt < opts.retries:
+                pending[submit(failed)] = (failed, attempt + 1)
+    view.finish()
     return 1 if any(not store.is_done(c) for c in cells) else 0

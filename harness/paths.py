@@ -34,3 +34,24 @@ def atomic_path(final: Path) -> Iterator[Path]:
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
+
+
+def create_exclusive(final: Path, text: str) -> bool:
+    """Write `text` to `final` only if no file has that name; False where one has.
+
+    Like `atomic_path` the file appears complete (written under a temporary name first), but it is
+    hard-linked onto `final` instead of renamed over it: of two processes creating it at once, exactly
+    one succeeds, and an existing file is never replaced.
+    """
+    final = Path(final)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=final.parent, prefix=f".{final.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.link(tmp, final)
+        return True
+    except FileExistsError:
+        return False
+    finally:
+        os.unlink(tmp)

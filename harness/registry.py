@@ -36,11 +36,26 @@ def _plugins(group: str) -> dict[str, Any]:
     return dict(sorted(found.items()))
 
 
+def _unknown(kind: str, name: str, valid: list[str]) -> HarnessError:
+    return HarnessError(f"unknown {kind} {name!r}; valid choices: {', '.join(valid) or '(none installed)'}")
+
+
 def _lookup(group: str, kind: str, name: str) -> Any:
     plugins = _plugins(group)
     if name not in plugins:
-        raise HarnessError(f"unknown {kind} {name!r}; valid choices: {', '.join(plugins) or '(none installed)'}")
+        raise _unknown(kind, name, list(plugins))
     return plugins[name]
+
+
+def check_algorithm_names(names: list[str]) -> None:
+    """Raise HarnessError for a name no algorithm plugin is registered under, without loading any:
+    `harness run` checks its --algos before it starts Ray, and loading a plugin may start JAX's threads
+    (which must not run while Ray forks its processes)."""
+    found = [*entry_points(group=ALGORITHM_GROUP), *_extra_entry_points(ALGORITHM_GROUP)]
+    registered = sorted({ep.name for ep in found})
+    for name in names:
+        if name not in registered:
+            raise _unknown("algorithm", name, registered)
 
 
 def algorithms() -> dict[str, Any]:

@@ -2,7 +2,10 @@
 
 Layout of a run directory `DIR`:
 
-    DIR/manifest.json                    command, resolved configs, versions, git revision, machine
+    DIR/manifest.json                    command, resolved configs, versions (locked set?), git revision, machine,
+                                         each cell's data fingerprint (`cells.<id>.data`); a resume appends its
+                                         own record to DIR/manifest-resumes.jsonl
+    DIR/driver.json                      the `harness run` holding DIR while it runs (`harness.hold`)
     DIR/rows/<cell_id>/<step:010d>.json  one evaluation row, written once, atomically (temp + rename)
     DIR/done/<cell_id>.json              written last, atomically: the cell is finished
     DIR/failed/<cell_id>.json            the cell failed: reason, step, attempt (traceback in logs/)
@@ -150,6 +153,24 @@ class ResultsStore:
         else:
             with open(self.root / "manifest-resumes.jsonl", "a") as f:
                 f.write(json.dumps(manifest, sort_keys=True, default=str) + "\n")
+
+
+def manifest_records(root: Path) -> list[dict[str, Any]]:
+    """A run dir's manifest records, oldest first: manifest.json, then each resume's (manifest-resumes.jsonl)."""
+    path, resumes = Path(root) / "manifest.json", Path(root) / "manifest-resumes.jsonl"
+    records = [json.loads(path.read_text())] if path.exists() else []
+    return records + ([json.loads(line) for line in resumes.read_text().splitlines()] if resumes.exists() else [])
+
+
+def data_hashes(records: Sequence[dict[str, Any]]) -> dict[str, set[str]]:
+    """cell id -> the content hashes of the datasets its records say it trained on (`cells.<id>.data.arrays`);
+    a cell recorded before fingerprints were (or only by a resume that did not train it) has none: unknown."""
+    hashes: dict[str, set[str]] = {}
+    for record in records:
+        for cell_id, entry in record.get("cells", {}).items():
+            found = (entry.get("data") or {}).get("arrays")
+            hashes.setdefault(cell_id, set()).update([found] if found else [])
+    return hashes
 
 
 def _read_rows(root: Path) -> Iterable[dict[str, Any]]:

@@ -61,7 +61,7 @@ from typing import Any
 
 import numpy as np
 
-from harness.data.dataset import GoalDataset
+from harness.data.dataset import GoalDataset, file_digest
 from harness.errors import DatasetError, HarnessError
 from harness.paths import atomic_path, data_dir
 from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
@@ -422,6 +422,15 @@ def _convert_xy(array: np.ndarray, offset: np.ndarray) -> np.ndarray:
     return out
 
 
+def with_expert_digest(data: GoalDataset, expert: Path) -> GoalDataset:
+    """The generated data with the digest of the ant expert file in their meta (`inputs`, which the engine
+    records per cell in the run's manifest): the file generation uses now. A dataset cached before the
+    expert changed keeps its arrays, whose own hash (`harness.data.dataset.fingerprint`) tells them apart."""
+    digest = file_digest(expert) if expert.is_file() else "missing"
+    inputs = {**data.meta.get("inputs", {}), expert.name: digest}
+    return dataclasses.replace(data, meta={**data.meta, "inputs": inputs})
+
+
 @dataclass(frozen=True)
 class AntMazeSuite:
     name: str = "antmaze"
@@ -475,7 +484,7 @@ class AntMazeSuite:
 
     def dataset(self, task: str, profile: str) -> GoalDataset:
         if GENERATED.owns(task):
-            return GENERATED.generate(task, profile)
+            return with_expert_digest(GENERATED.generate(task, profile), locomaze.ant_expert_path())
         maze, kind = parse_task(task)
         meta = {
             "suite": self.name,

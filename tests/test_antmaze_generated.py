@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from harness.data.dataset import file_digest, fingerprint
 from harness.data.loaders import load_ogbench_npz
 from suites import ant_expert, locomaze
 from suites import antmaze as A
@@ -89,8 +91,10 @@ def test_generation_is_deterministic_and_worker_independent(offline: Path) -> No
     np.testing.assert_allclose(a["observations"][:, :15], a["qpos"], atol=1e-6)  # OGBench's layout: qpos, qvel
 
 
-def test_generated_dataset_round_trips_through_the_ogbench_loader(offline: Path) -> None:
+def test_generated_dataset_round_trips_through_the_ogbench_loader(offline: Path, expert: Path) -> None:
     data = A.SUITE.dataset("antmaze-medium-stitch", "smoke")
+    assert data.meta["inputs"] == {expert.name: file_digest(expert)}  # the expert it walks with: in the manifest
+    assert fingerprint(data)["inputs"] == data.meta["inputs"]
     episodes, steps = locomaze.dataset_size("medium", "stitch", "smoke")
     assert data.num_episodes == episodes and data.obs_dim == 29 and data.goal_dims is None
     path = A.GENERATED.dataset_path("antmaze-medium-stitch", "smoke")
@@ -224,7 +228,7 @@ def test_retrain_ships_the_best_screened_snapshot(tmp_path: Path, monkeypatch: p
 
 
 @pytest.mark.slow  # ~1.5 min on 2 cores: generation, a cell, 5 ant episodes of 1000 steps
-def test_generated_antmaze_smoke_cell(offline: Path) -> None:
+def test_generated_antmaze_smoke_cell(offline: Path, expert: Path) -> None:
     proc = harness(
         "run",
         "--suite",
@@ -250,3 +254,7 @@ def test_generated_antmaze_smoke_cell(offline: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert len(list((offline / "run" / "rows").glob("*/*.json"))) == 1
+    (entry,) = json.loads((offline / "run" / "manifest.json").read_text())["cells"].values()
+    assert entry["data"]["inputs"] == {expert.name: file_digest(expert)} and entry["data"]["arrays"].startswith(
+        "blake2b:"
+    )

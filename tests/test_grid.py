@@ -1,10 +1,13 @@
-"""`harness run`: a smoke grid completes, survives SIGKILL, isolates failing cells, rejects bad input."""
+"""`harness run`: a smoke grid completes cleanly, survives SIGKILL, isolates failing cells, rejects bad input,
+holds its run dir against a second driver and records each cell's data and the package set."""
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -48,11 +51,44 @@ def rows_of(out: Path) -> dict[str, bytes]:
 
 
 @pytest.fixture(scope="module")
-def smoke_grid(tmp_path_factory: pytest.TempPathFactory, session_home: Path) -> Path:
+def smoke_run(tmp_path_factory: pytest.TempPathFactory, session_home: Path) -> tuple[Path, subprocess.CompletedProcess]:
     out = tmp_path_factory.mktemp("grid") / "run"
     proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    return out
+    return out, proc
+
+
+@pytest.fixture(scope="module")
+def smoke_grid(smoke_run: tuple[Path, subprocess.CompletedProcess]) -> Path:
+    return smoke_run[0]
+
+
+def test_the_grid_starts_without_a_fork_warning(smoke_run: tuple[Path, subprocess.CompletedProcess]) -> None:
+    """Ray forks its processes before any algorithm plugin (whose import may start JAX's threads) loads:
+    no "os.fork() was called ... JAX is multithreaded" RuntimeWarning, nor any other."""
+    stderr = smoke_run[1].stderr
+    assert "RuntimeWarning" not in stderr and "os.fork()" not in stderr, stderr[-2000:]
+
+
+def test_manifest_records_each_cells_data(smoke_grid: Path) -> None:
+    from harness.data.dataset import fingerprint
+    from harness.registry import get_suite
+
+    manifest = json.loads((smoke_grid / "manifest.json").read_text())
+    for task in TASKS.split(","):
+        expected = fingerprint(get_suite("pointmaze").dataset(task, "smoke"))
+        entries = [e for e in manifest["cells"].values() if e["cell"]["task"] == task]
+        assert len(entries) == 4 and all(e["data"] == expected for e in entries)
+        assert expected["arrays"].startswith("blake2b:") and expected["inputs"] == {}  # pointmaze: no input file
+    assert len({e["data"]["arrays"] for e in manifest["cells"].values()}) == 2  # one hash per task
+
+
+def test_manifest_records_whether_the_packages_are_the_locked_set(smoke_grid: Path) -> None:
+    from harness.environment import lock_status
+
+    manifest = json.loads((smoke_grid / "manifest.json").read_text())
+    assert manifest["lock"]["file"] == "requirements.lock"
+    assert manifest["lock"]["locked"] == lock_status()["locked"]  # this venv, compared with the lock
 
 
 def test_smoke_grid_writes_every_row(smoke_grid: Path) -> None:
@@ -182,6 +218,72 @@ def test_bad_input_is_one_clear_line(args: list[str], expected: str, tmp_path: P
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and expected in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "x").exists()  # nothing written, and a hold taken before a config error released
+
+
+def _run_args(out: Path) -> list[str]:
+    return ["run", "--tasks", "pointmaze-medium-navigate", "--algos", "gcbc", "--seeds", "1", "--out", str(out), *SMOKE]
+
+
+def _one_line(proc: subprocess.CompletedProcess) -> str:
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    return lines[0]
+
+
+def test_a_second_driver_on_a_held_run_dir_is_refused(tmp_path: Path, session_home: Path) -> None:
+    """Two `harness run` on one --out: the second, started while the first runs, is refused in one line
+    naming the first (host, pid, start time); the first finishes every cell and releases the run dir."""
+    out = tmp_path / "run"
+    first = subprocess.Popen(
+        [sys.executable, "-m", "harness.cli", *_run_args(out)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    started = [out / "driver.json", out / "manifest.json"]  # the hold; without one, the first record
+    deadline = time.time() + 120
+    while not any(p.exists() for p in started) and first.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    second = harness(*_run_args(out))
+    stdout, stderr = first.communicate(timeout=600)
+    assert first.returncode == 0, stderr[-2000:]
+    line = _one_line(second)
+    assert second.returncode == 2 and "is held by a running driver" in line, line
+    assert f"host {socket.gethostname()}, pid {first.pid}, started " in line and f"kill {first.pid}" in line
+    assert len(list((out / "rows").glob("*/*.json"))) == 2 and not (out / "driver.json").exists()
+    assert not (out / "manifest-resumes.jsonl").exists()  # the refused driver recorded nothing
+
+
+def test_a_hold_whose_process_is_gone_is_taken_over(smoke_grid: Path, tmp_path: Path) -> None:
+    """A driver killed without releasing its hold (its pid no longer runs): the next one says so and goes on."""
+    out = tmp_path / "run"
+    shutil.copytree(smoke_grid, out)
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    hold = {"host": socket.gethostname(), "pid": int(gone.stdout), "started": "2026-01-01T00:00:00+0000"}
+    (out / "driver.json").write_text(json.dumps(hold))
+    args = ["run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE]
+    proc = harness(*args)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    notice = proc.stderr.splitlines()[0]
+    assert f"(host {socket.gethostname()}, pid {gone.stdout.strip()}, started 2026-01-01" in notice
+    assert "whose process is gone; taking it over" in notice and not (out / "driver.json").exists()
+
+
+def test_a_hold_from_another_host_is_taken_over_only_when_asked(smoke_grid: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    shutil.copytree(smoke_grid, out)
+    hold = {"host": "elsewhere", "pid": os.getpid(), "started": "2026-01-01T00:00:00+0000", "command": "harness run"}
+    (out / "driver.json").write_text(json.dumps(hold))
+    args = ["run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE]
+    refused = harness(*args)
+    line = _one_line(refused)
+    assert refused.returncode == 2 and "held by a driver on another host (host elsewhere, pid" in line
+    assert "cannot check whether it still runs" in line and "--take-over" in line
+    forced = harness(*args, "--take-over")
+    assert forced.returncode == 0, forced.stderr[-2000:]
+    assert "which --take-over says is gone; taking it over" in forced.stderr and not (out / "driver.json").exists()
 
 
 def test_sweep_axes_expand_cells() -> None:

@@ -17,6 +17,7 @@ from harness import report
 from harness.errors import HarnessError
 from harness.registry import papers
 from harness.results import Cell, ResultsStore, Row, load_failures, load_results
+from tests.test_grid import harness
 
 GOLDEN = Path(__file__).parent / "golden"
 MEDIUM, ULTRA = "pointmaze-medium-navigate", "pointmaze-ultra-stitch"
@@ -266,6 +267,51 @@ def test_a_cell_comes_from_one_run_dir_and_dir_algos_selects(tmp_path: Path) -> 
         load_results([old, f"{old}:hiql"])
     with pytest.raises(HarnessError, match="is not a run directory"):
         load_results([f"{old}:"])  # not a selector: the path "old:", which does not exist
+
+
+def trained_on(root: Path, task: str, algo: str, seeds: list[int], digest: str | None) -> Path:
+    """A run dir whose cells (final score 50) were trained on the data of hash `digest` (None: a manifest from
+    before fingerprints were recorded), with a manifest as `harness run` writes it."""
+    store = ResultsStore(root)
+    cells = [Cell("pointmaze", task, algo, seed, "smoke") for seed in seeds]
+    data = {} if digest is None else {"data": {"arrays": digest, "inputs": {"ant_expert.npz": "blake2b:feedc0de"}}}
+    store.write_manifest(
+        {"command": "harness run (test)", "cells": {c.cell_id: {"cell": {"task": task}, **data} for c in cells}}
+    )
+    for cell in cells:
+        store.write_row(Row(cell, 1000, 50.0, True))
+        store.mark_done(cell, {})
+    return root
+
+
+def test_cells_of_one_column_trained_on_different_data_are_not_pooled(tmp_path: Path) -> None:
+    """Seeds of one (task, column) from two run dirs whose data differ (e.g. regenerated with another expert)
+    are refused in one line unless asked; same data, or data not recorded (older runs), pool as before."""
+    a = trained_on(tmp_path / "a", MEDIUM, "hiql", [0, 1], "blake2b:" + "1" * 32)
+    b = trained_on(tmp_path / "b", MEDIUM, "hiql", [2, 3], "blake2b:" + "2" * 32)
+    with pytest.raises(
+        HarnessError,
+        match=r"pointmaze-medium-navigate, column hiql: its cells were trained on "
+        r"different data \(dataset 111111111111 \(2 cells, .*a\); 222222222222 \(2 cells, .*b\)\); "
+        r".*--allow-mixed-data",
+    ):
+        report.render_report([a, b], stats=False)
+    assert "| pointmaze-medium-navigate | **50.0 ± 0.0** |" in report.render_report(
+        [a, b], stats=False, allow_mixed_data=True
+    )
+    same = trained_on(tmp_path / "same", MEDIUM, "hiql", [2, 3], "blake2b:" + "1" * 32)
+    old = trained_on(tmp_path / "old", MEDIUM, "hiql", [2, 3], None)
+    other_column = trained_on(tmp_path / "other", MEDIUM, "gcbc", [0, 1], "blake2b:" + "2" * 32)
+    for pooled in ([a, same], [a, old], [a, other_column]):
+        report.render_report(pooled, stats=False)
+    text = report.render_report([a], stats=False)
+    assert f"Run {a}: `harness run (test)`" in text
+    assert "CPUs; data: pointmaze-medium-navigate 111111111111 (ant_expert.npz feedc0de)." in text
+    cli = harness("report", str(a), str(b))
+    lines = [line for line in cli.stderr.splitlines() if line.strip()]
+    assert cli.returncode == 2 and len(lines) == 1 and "trained on different data" in lines[0], cli.stderr
+    allowed = harness("report", str(a), str(b), "--allow-mixed-data")
+    assert allowed.returncode == 0, allowed.stderr
 
 
 def test_ogbench_reference_adds_its_published_columns(tmp_path: Path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +22,8 @@ class GoalDataset:
     final transition of the array is always an end. `goal_dims` are the observation dimensions that
     form the goal space phi(s) (the suite defines them; None = the whole observation).
     `extras` holds per-transition arrays such as qpos/qvel/rewards that some suites need.
+    `meta` is free-form; the engine reads `meta["inputs"]` where a suite sets it: {file name: digest} of
+    the files the data were made with (e.g. antmaze's ant expert), recorded in the run's manifest.
     """
 
     observations: np.ndarray
@@ -155,3 +158,34 @@ def episode_ends_from_jumps(xy: np.ndarray, threshold: float) -> np.ndarray:
     """
     jumps = np.linalg.norm(np.diff(xy, axis=0), axis=-1) > threshold
     return np.concatenate([jumps, [True]])
+
+
+TRAINED_ON = ("observations", "actions", "next_observations", "episode_ends")  # what `fingerprint` hashes
+
+
+def array_digest(arrays: dict[str, np.ndarray]) -> str:
+    """blake2b of named arrays: each name, dtype, shape and bytes (C order), in the dict's order."""
+    h = hashlib.blake2b(digest_size=16)
+    for name, array in arrays.items():
+        a = np.ascontiguousarray(array)
+        h.update(f"{name}:{a.dtype.str}:{a.shape};".encode())
+        h.update(memoryview(a).cast("B"))
+    return "blake2b:" + h.hexdigest()
+
+
+def file_digest(path: Path) -> str:
+    """blake2b of a file's bytes (e.g. a controller the data were generated with)."""
+    h = hashlib.blake2b(digest_size=16)
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return "blake2b:" + h.hexdigest()
+
+
+def fingerprint(dataset: GoalDataset) -> dict[str, Any]:
+    """What a run trained on: `arrays`, a content hash of the transitions and goal dims (two datasets
+    with the same hash hold the same data), and `inputs`, the suite's digests of the files the data
+    were made with (`meta["inputs"]`; empty where none)."""
+    goal_dims = np.asarray(dataset.goal_dims if dataset.goal_dims is not None else [], dtype=np.int64)
+    arrays = {name: getattr(dataset, name) for name in TRAINED_ON} | {"goal_dims": goal_dims}
+    return {"arrays": array_digest(arrays), "inputs": dict(dataset.meta.get("inputs", {}))}

@@ -17,6 +17,8 @@ Conventions, stated once:
   Unfinished = no final evaluation yet: its latest evaluation (mode "final") is used and counted.
 - A cell comes from one run dir: `load_results` refuses a cell found in two (it would be scored best-of-two
   or pooled); `DIR:ALGO,ALGO` takes only some algorithms' cells from a dir.
+- The cells of one (task, column) were trained on the same data: cells whose manifests record different
+  dataset hashes are refused unless `allow_mixed_data` (cells recorded without one are unknown, not refused).
 
 Modules: `columns` (column keys and shown names), `scores` (scores, summary table, bolding), `reference`
 (published columns), `render` (Markdown, LaTeX, CSV), `stats` (rliable intervals, probability of improvement,
@@ -37,7 +39,7 @@ from harness.report.columns import (
     parse_overrides,
 )
 from harness.report.plots import plot_aggregate, plot_learning_curves, plot_per_task_bars, plot_sweep
-from harness.report.provenance import provenance
+from harness.report.provenance import check_same_data, data_by_cell, provenance
 from harness.report.reference import add_reference, reference_caption
 from harness.report.render import report_caption, to_csv, to_latex, to_markdown
 from harness.report.scores import BOLD_FRACTION, bold_mask, drop_failed, failed_seeds, final_scores, summary_table
@@ -64,7 +66,9 @@ __all__ = [
     "aggregate_intervals",
     "bold_mask",
     "check_metrics",
+    "check_same_data",
     "column_key",
+    "data_by_cell",
     "display_label",
     "drop_failed",
     "failed_seeds",

@@ -23,7 +23,7 @@ from harness.report.columns import (
     parse_overrides,
 )
 from harness.report.plots import plot_aggregate, plot_learning_curves, plot_per_task_bars, plot_sweep
-from harness.report.provenance import provenance
+from harness.report.provenance import check_same_data, data_by_cell, provenance
 from harness.report.reference import add_reference, reference_caption, reference_source
 from harness.report.render import (
     _LATEX,
@@ -213,6 +213,7 @@ def render_report(
     costs: bool = False,
     tasks: Sequence[str] | None = None,
     goals: bool = False,
+    allow_mixed_data: bool = False,
 ) -> str:
     """The report of run dirs (`harness.results.run_source`: DIR or DIR:ALGO,ALGO): the preset's table
     (+ published columns with `reference`: "paper" for the preset's own paper, or a registered paper's
@@ -225,7 +226,8 @@ def render_report(
     `metrics` adds a table of those logged training metrics at the final evaluation; `curves` a table per task
     of the score at every evaluation step; `goals` a table per task of each evaluation goal's final success;
     `costs` a table of what each cell cost (time per phase);
-    `tasks` keeps only those tasks' rows.
+    `tasks` keeps only those tasks' rows; `allow_mixed_data` pools cells of one task and column that were
+    trained on different data (refused by default; cells whose data were not recorded are never refused).
     csv returns the table only. Raises HarnessError for no results, an unknown preset, format or mode."""
     _check(fmt, FORMATS, "format")
     _check(mode, MODES, "mode")
@@ -248,6 +250,8 @@ def render_report(
             f"preset {preset!r} shows {', '.join(algos)} but the results hold "
             f"{', '.join(sorted(scores['algo'].unique()))}; choose another --preset"
         )
+    if not allow_mixed_data:
+        check_same_data(rows[rows["algo"].isin(algos)], data_by_cell(dirs))
     cols_axis = "algo" if rows_axis == "task" else "task"
     table = summary_table(selected, rows_axis, cols_axis, failures=failures, algos=algos)
     caption = report_caption(selected, mode, int(table["n_expected"].max().max()))
