@@ -162,8 +162,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         note = default_tasks(get_suite(args.suite))[1]
         if note:
             print(note, flush=True)
-    # A run resolves the configs after it has started Ray (harness.grid); a dry run starts nothing.
-    cells = expand_cells(args.suite, tasks, algos, seeds, args.profile, args.set or [], resolve=args.dry_run)
+    cells = expand_cells(args.suite, tasks, algos, seeds, args.profile, args.set or [])
     if args.dry_run:
         print(dry_run_lines(cells, args.steps, args.eval_every, args.eval_episodes))
         return 0

@@ -85,10 +85,8 @@ def expand_cells(
     seeds: Sequence[int],
     profile: str,
     sets: Sequence[str] = (),
-    resolve: bool = True,
 ) -> list[Cell]:
-    """All cells of the grid, each config override combination validated up front (`resolve`; `run_grid`
-    validates them itself, after it has started Ray)."""
+    """All cells of the grid, each config override combination validated up front."""
     axes = parse_sets(sets, algos)
     cells = []
     for task, algo in itertools.product(tasks, algos):
@@ -97,8 +95,7 @@ def expand_cells(
             overrides = tuple(zip(keys, combo))
             for seed in seeds:
                 cell = Cell(suite, task, algo, seed, profile, overrides)
-                if resolve:
-                    resolve_config(cell)  # unknown field / bad value: one line, before anything runs
+                resolve_config(cell)  # unknown field / bad value: one line, before anything runs
                 cells.append(cell)
     return cells
 
