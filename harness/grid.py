@@ -1,8 +1,7 @@
 """The seed x task x algorithm grid, scheduled with Ray (a local Ray by default, a cluster by address).
 
-One driver holds a run dir at a time (`harness.hold`). The driver starts Ray before it loads any
-algorithm plugin: loading one may start JAX's thread pools, and Ray forks its processes (a fork of a
-multithreaded process can deadlock; JAX warns of it). Each task's dataset (and its fingerprint, recorded
+One driver holds a run dir at a time (`harness.hold`). No plugin does JAX work at import, so no
+JAX thread runs while Ray forks its processes (JAX warns of such forks). Each task's dataset (and its fingerprint, recorded
 per cell in the manifest) and each distinct `prepare` result are made once on the driver and shared with
 every cell through Ray's object store. Seeds of one (task, algorithm, config) run as seed groups of
 up to K cells, one Ray task each (one vmapped program, one lockstep evaluator; see
@@ -285,8 +284,7 @@ def local_ray(opts: GridOptions, needed: bool) -> Iterator[None]:
 def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> int:
     """Run every unfinished cell; return 0 if all finished, 1 if any failed. Holds `opts.out` meanwhile.
 
-    Order matters: the hold first (a second driver is refused before it starts anything), then Ray, then
-    whatever loads algorithm plugins (resolving configs, seed groups), so no JAX thread runs while Ray forks."""
+    The hold comes first: a second driver is refused before it starts anything."""
     store = ResultsStore(opts.out)
     with hold_run_dir(store.root, " ".join(["harness", *argv]), opts.take_over):
         todo = [c for c in cells if not store.is_done(c)]
