@@ -2,9 +2,9 @@
 
 One driver holds a run dir at a time (`harness.hold`). No plugin does JAX work at import, so no
 JAX thread runs while Ray forks its processes (JAX warns of such forks). Each task's dataset (and
-its fingerprint, recorded per cell in the manifest) and each distinct `prepare` result are made once on the driver and shared with
-every cell through Ray's object store. Seeds of one (task, algorithm, config) run as seed groups of
-up to K cells, one Ray task each (one vmapped program, one lockstep evaluator; see
+its fingerprint, recorded per cell in the manifest) and each distinct `prepare` result are made once
+on the driver and shared with every cell through Ray's object store. Seeds of one (task, algorithm,
+config) run as seed groups of up to K cells, one Ray task each (one vmapped program, one lockstep evaluator; see
 `harness.cell.run_group`). Cells write their rows into the run directory themselves (for a
 cluster, `--out` must be on a filesystem every node sees). Finished cells are skipped on a re-run,
 interrupted ones resume from their checkpoints; groups are formed from the unfinished cells only.
