@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+import socket
 import time
 import traceback
 from collections.abc import Sequence
@@ -81,6 +82,14 @@ def record_failure(store: ResultsStore, cell: Cell, exc: BaseException) -> None:
     store.mark_failed(cell, reason, {"error_type": type(exc).__name__, "step": getattr(exc, "step", None)})
 
 
+def node_name() -> str:
+    """Where this process runs: the hostname, plus "/<Ray node id>" when Ray is initialised (a cell's Ray task)."""
+    import ray
+
+    host = socket.gethostname()
+    return f"{host}/{ray.get_runtime_context().get_node_id()}" if ray.is_initialized() else host
+
+
 def common_step(checkpointed: Sequence[set[int]]) -> int:
     """The latest step every seed of a group has a checkpoint at (0: start afresh)."""
     return max(set.intersection(*map(set, checkpointed)) | {0})
@@ -154,6 +163,11 @@ def run_group(
         evaluator = Evaluator(get_suite(cells[0].suite), cells[0].task, budget.eval_episodes, [c.seed for c in cells])
         spec = Spec(dataset.obs_dim, dataset.action_dim, prepared.info)
         state, key, step = start_state(store, cells, algo, spec, config, grouped)
+        node = node_name()
+        if step:  # a resumed cell's log says from where, and on which node
+            for cell in cells:
+                with open(store.log_path(cell), "a") as log:
+                    log.write(f"resumed from its step-{step} checkpoint on {node}\n")
         # Where a cell's time goes (reports/benchmarks.md): setup = program, evaluator and state
         # construction; train includes compiling (or loading from the cache) the update program;
         # save = rows and checkpoints (a row carries the figures up to the evaluation before it).
@@ -184,6 +198,7 @@ def run_group(
                         metrics=metrics[i],
                         wall_time_s=time.time() - started + carried[cell.cell_id][1],
                         timing={k: v + carried[cell.cell_id][0].get(k, 0.0) for k, v in timing.items()},
+                        node=node,
                     ),
                     *one,
                 )

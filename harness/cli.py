@@ -129,18 +129,26 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
     return 0
 
 
-def dry_run_lines(cells: Sequence[Cell], steps: int | None, eval_every: int | None, episodes: int | None) -> str:
-    """One line per cell: its id, budget and every field of its resolved config (what would run)."""
+def dry_run_lines(cells: Sequence[Cell], args: argparse.Namespace) -> str:
+    """The grid's price first (`harness.cost`), then one line per cell: its id, predicted minutes, budget
+    and every field of its resolved config (what would run)."""
     import dataclasses
     import json
 
     from harness.cell import budget_for, resolve_config
+    from harness.grid import GridOptions, plan_for
 
-    lines = []
+    budgets = {c.cell_id: budget_for(c, args.steps, args.eval_every, args.eval_episodes) for c in cells}
+    opts = GridOptions(out=Path("."), address=args.address, cpus=args.cpus, gpus=args.gpus)
+    plan = plan_for(cells, budgets, opts, {})
+    costs = plan.costs()
+    lines = plan.lines(args.gpus)
     for cell in cells:
-        budget = dataclasses.asdict(budget_for(cell, steps, eval_every, episodes))
-        config = dataclasses.asdict(resolve_config(cell))
-        lines.append(f"{cell.cell_id}  budget {json.dumps(budget)}  config {json.dumps(config, default=str)}")
+        budget = json.dumps(dataclasses.asdict(budgets[cell.cell_id]))
+        config = json.dumps(dataclasses.asdict(resolve_config(cell)), default=str)
+        lines.append(
+            f"{cell.cell_id}  about {costs[cell.cell_id].total_s / 60:.0f} min  budget {budget}  config {config}"
+        )
     return "\n".join(lines)
 
 
@@ -164,7 +172,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(note, flush=True)
     cells = expand_cells(args.suite, tasks, algos, seeds, args.profile, args.set or [])
     if args.dry_run:
-        print(dry_run_lines(cells, args.steps, args.eval_every, args.eval_episodes))
+        print(dry_run_lines(cells, args))
         return 0
     out = Path(args.out or f"runs/{args.suite}-{time.strftime('%Y%m%d-%H%M%S')}")
     opts = GridOptions(

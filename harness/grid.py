@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.cell import Budget, budget_for, prepare, resolve_config, run_group
+from harness.cost import Plan, load_rates, size_factor, slots_for
 from harness.data.dataset import fingerprint
 from harness.environment import lock_status
 from harness.errors import HarnessError
@@ -42,6 +43,9 @@ THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NU
 # Seeds per program when --seed-group is not given and cells run on the CPU: on this project's 2-core
 # CPU a group trains no faster per seed than one seed alone (reports/benchmarks.md, "Seed groups").
 CPU_SEED_GROUP = 1
+# A group whose Ray node died (preempted, crashed, removed) is resubmitted, to resume from its checkpoints on
+# another node, up to this many times beyond --retries: the loss is the cluster's, not the cell's.
+NODE_LOSS_RETRIES = 3
 VERSIONED = (
     "rdhrl-harness",
     "jax",
@@ -269,7 +273,7 @@ def local_ray(opts: GridOptions, needed: bool) -> Iterator[None]:
     import ray
 
     ray.init(
-        address=opts.address,
+        address=opts.address or "local",  # no --address: a Ray of its own, never another run's that happens to be here
         include_dashboard=False,
         log_to_driver=False,
         configure_logging=False,
@@ -279,6 +283,18 @@ def local_ray(opts: GridOptions, needed: bool) -> Iterator[None]:
         yield
     finally:
         ray.shutdown()
+
+
+def plan_for(
+    cells: Sequence[Cell], budgets: Mapping[str, Budget], opts: GridOptions, resources: Mapping[str, float]
+) -> Plan:
+    """The cost model's plan of `cells`: this machine's rates, and as many cells at a time as the Ray
+    cluster's `resources` (this machine's CPUs where none are given) hold at the cells' CPUs or GPUs."""
+    per, kind = (opts.gpus, "GPU") if opts.gpus > 0 else (opts.cpus, "CPU")
+    total = resources.get(kind) if resources else (os.cpu_count() if kind == "CPU" else None)
+    where = f"on the Ray cluster at {opts.address}" if opts.address else "on this machine"
+    sizes = {c.cell_id: size_factor(resolve_config(c)) for c in cells}
+    return Plan(cells, budgets, sizes, load_rates(), slots_for(per, total), where)
 
 
 def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> int:
@@ -303,6 +319,9 @@ def _drive(cells: Sequence[Cell], todo: list[Cell], store: ResultsStore, opts: G
     record = {**manifest(cells, budgets, argv), "seed_group": size}  # K: numbers match across K to rounding
     check_resumable(store, record)
     groups = seed_groups(todo, size)
+    plan = plan_for(todo, budgets, opts, ray.cluster_resources() if todo else {})
+    for line in plan.lines(opts.gpus):
+        print(line, file=sys.stderr, flush=True)
     print(
         f"grid: {len(cells)} cells, {len(todo)} to run in {len(groups)} Ray tasks; seed groups of up to {size} ({why})",
         file=sys.stderr,
@@ -312,7 +331,7 @@ def _drive(cells: Sequence[Cell], todo: list[Cell], store: ResultsStore, opts: G
     record = with_data(record, cells, {task: fingerprint(data) for task, data in local.items()})
     check_same_data(store, record)
     store.write_manifest(record)
-    view = GridProgress(store, cells, quiet=opts.quiet)
+    view = GridProgress(store, cells, quiet=opts.quiet, plan=plan)
     if not todo:
         view.finish()
         return 0
@@ -335,13 +354,15 @@ def _drive(cells: Sequence[Cell], todo: list[Cell], store: ResultsStore, opts: G
         view.refresh(running=[c for g, _ in pending.values() for c in g])
         for ref in ready:
             group, attempt = pending.pop(ref)
+            lost = False
             try:
                 failed = ray.get(ref)
-            except Exception as exc:  # worker crashed (e.g. killed for memory)
+            except Exception as exc:  # worker crashed (e.g. killed for memory), or its node died
+                lost = isinstance(exc, ray.exceptions.NodeDiedError)
                 failed = [c for c in group if not store.is_done(c)]
                 for c in failed:
                     store.mark_failed(c, f"worker died: {type(exc).__name__}", {"error_type": type(exc).__name__})
-            if failed and attempt < opts.retries:
+            if failed and attempt < opts.retries + (NODE_LOSS_RETRIES if lost else 0):
                 pending[submit(failed)] = (failed, attempt + 1)
     view.finish()
     return 1 if any(not store.is_done(c) for c in cells) else 0

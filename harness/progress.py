@@ -1,4 +1,5 @@
-"""Live view of a grid: cells done / running / failed / left, step and last score of running cells, ETA."""
+"""Live view of a grid: cells done / running / failed / left, step and last score of running cells, and the
+remaining time by the cost model (`harness.cost.Plan.remaining_s`, at rates updated from the run's rows)."""
 
 from __future__ import annotations
 
@@ -11,13 +12,18 @@ from rich.console import Console
 from rich.live import Live
 from rich.table import Table
 
+from harness.cost import Plan, hours
 from harness.results import Cell, ResultsStore
+
+REESTIMATE_S = 30.0  # the remaining time is re-estimated (reading the run's rows) at most this often
 
 
 class GridProgress:
-    def __init__(self, store: ResultsStore, cells: Sequence[Cell], quiet: bool = False) -> None:
-        self.store, self.cells, self.started = store, list(cells), time.time()
-        self.initially_done = sum(store.is_done(c) for c in cells)
+    def __init__(
+        self, store: ResultsStore, cells: Sequence[Cell], quiet: bool = False, plan: Plan | None = None
+    ) -> None:
+        self.store, self.cells, self.plan = store, list(cells), plan
+        self.estimated: tuple[float, str] = (-REESTIMATE_S, "-")  # (when, remaining time)
         self.console = Console(stderr=True)
         self.live = Live(console=self.console, refresh_per_second=2) if sys.stderr.isatty() and not quiet else None
         self.quiet = quiet
@@ -37,18 +43,20 @@ class GridProgress:
         failed = sum((self.store.root / "failed" / f"{c.cell_id}.json").exists() for c in self.cells)
         return {"done": done, "running": len(running), "failed": failed, "left": len(self.cells) - done - len(running)}
 
-    def _eta(self, done: int) -> str:
-        new = done - self.initially_done
-        left = len(self.cells) - done
-        if new <= 0 or left <= 0:
+    def _left(self) -> str:
+        """About how long the grid has left ("-" without a plan), re-estimated every REESTIMATE_S."""
+        if self.plan is None:
             return "-"
-        return f"{(time.time() - self.started) / new * left:.0f}s"
+        if time.time() - self.estimated[0] >= REESTIMATE_S:
+            done = [c.cell_id for c in self.cells if self.store.is_done(c)]
+            self.estimated = (time.time(), hours(self.plan.remaining_s(self.store.root, done)))
+        return self.estimated[1]
 
     def refresh(self, running: Sequence[Cell]) -> None:
         counts = self._counts(running)
         if self.live is not None:
             title = " | ".join(f"{k} {v}" for k, v in counts.items())
-            table = Table(title=f"{title} | ETA {self._eta(counts['done'])}")
+            table = Table(title=f"{title} | about {self._left()} left")
             for col in ("cell", "step", "last score"):
                 table.add_column(col)
             for c in running:
@@ -62,7 +70,8 @@ class GridProgress:
                     step, score = self._last(c)
                     self.console.print(
                         f"done {c.cell_id}: step {step} score {score} "
-                        f"({counts['done']}/{len(self.cells)} done, {counts['failed']} failed)"
+                        f"({counts['done']}/{len(self.cells)} done, {counts['failed']} failed; "
+                        f"about {self._left()} left)"
                     )
 
     def finish(self) -> None:

@@ -68,6 +68,7 @@ class Row:
     metrics: dict[str, float] = field(default_factory=dict)  # training metrics at that step
     wall_time_s: float = 0.0
     timing: dict[str, float] = field(default_factory=dict)  # seconds so far, over resumes: setup, train, eval, save
+    node: str = ""  # where it ran: hostname, plus "/<Ray node id>" in a Ray task (`harness.cell.node_name`)
 
     def to_json(self) -> dict[str, Any]:
         c = self.cell
@@ -86,6 +87,7 @@ class Row:
             **{f"metric/{k}": v for k, v in self.metrics.items()},
             "wall_time_s": self.wall_time_s,
             **{f"time/{k}_s": v for k, v in self.timing.items()},
+            "node": self.node,
         }
 
 

@@ -70,6 +70,11 @@ def test_the_grid_starts_without_a_fork_warning(smoke_run: tuple[Path, subproces
     assert "RuntimeWarning" not in stderr and "os.fork()" not in stderr, stderr[-2000:]
 
 
+def test_a_run_prints_its_price_first(smoke_run: tuple[Path, subprocess.CompletedProcess]) -> None:
+    lines = smoke_run[1].stderr.splitlines()
+    assert lines[0].startswith("estimate: 8 cells to run, 2 at a time on this machine: about "), lines[:3]
+
+
 def test_manifest_records_each_cells_data(smoke_grid: Path) -> None:
     from harness.data.dataset import fingerprint
     from harness.registry import get_suite

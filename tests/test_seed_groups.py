@@ -176,7 +176,7 @@ def test_grid_diverged_seed_fails_alone(tmp_path: Path, session_home: Path) -> N
         env=env,
     )
     assert proc.returncode == 1  # a cell failed
-    assert "1 Ray tasks; seed groups of up to 3 (--seed-group)" in proc.stderr.splitlines()[0]
+    assert "1 Ray tasks; seed groups of up to 3 (--seed-group)" in proc.stderr
     assert json.loads((out / "manifest.json").read_text())["seed_group"] == 3
     failures = load_failures([out])
     assert list(failures["seed"]) == [1] and failures["step"].iloc[0] == 150
