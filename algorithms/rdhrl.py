@@ -356,14 +356,17 @@ def init(key: jax.Array, spec: Spec, config: RDHRLConfig) -> AgentState:
     params["te"] = nets.te.init(k_te, obs, obs)
     if nets.ti is not None:
         params["ti"] = nets.ti.init(k_ti, obs, obs)
+    entries = jnp.asarray(spec.prepared.get("entry_states", region_states), jnp.float32)
+    entry_class = np.asarray(spec.prepared.get("entry_class", np.arange(region_states.shape[0])))
     constants = {
         "region_states": region_states,
         "goal_dims": goal_dims,
         "cluster_dims": dims,
         "cluster_centers": jnp.asarray(spec.prepared.get("cluster_centers", np.zeros((0, len(dims)))), jnp.float32),
         "region_class": jnp.asarray(spec.prepared.get("region_class", np.zeros(0)), jnp.int32),
-        "entry_states": jnp.asarray(spec.prepared.get("entry_states", region_states), jnp.float32),
-        "entry_class": jnp.asarray(spec.prepared.get("entry_class", np.arange(region_states.shape[0])), jnp.int32),
+        "entry_states": entries,
+        "entry_features": entries[:, dims],
+        "entry_by_class": jnp.asarray(entries_by_class(entry_class, region_states.shape[0])),
     }
     return new_state(params, ["value", "te"], config.lr, config, spec.obs_dim, spec.action_dim, constants=constants)
 
@@ -532,12 +535,24 @@ def medoid_entry(state: AgentState, classes: jax.Array) -> jax.Array:
     return state.constants["region_states"][classes]
 
 
+def entries_by_class(entry_class: np.ndarray, n: int) -> np.ndarray:
+    """(n, M) int32: the indices of each region class's entries in data order, padded with -1 to the
+    largest count M (entries of clusters outside Z are in no row)."""
+    members = [np.flatnonzero(entry_class == c) for c in range(n)]
+    out = np.full((n, max([1, *map(len, members)])), -1, np.int32)
+    for c, idx in enumerate(members):
+        out[c, : len(idx)] = idx
+    return out
+
+
 def nearest_entry(state: AgentState, obs: jax.Array, classes: jax.Array) -> jax.Array:
-    """The entry state of region `classes` (per row) in the data nearest `obs` in the cluster features."""
-    dims, entries = state.constants["cluster_dims"], state.constants["entry_states"]
-    dist = jnp.square(obs[..., dims][..., None, :] - entries[:, dims]).sum(-1)
-    dist = jnp.where(state.constants["entry_class"] == classes[..., None], dist, jnp.inf)
-    return entries[jnp.argmin(dist, -1)]
+    """The entry state of region `classes` (per row) in the data nearest `obs` in the cluster features
+    (the first such in data order); only the chosen region's entries are compared."""
+    c = state.constants
+    idx = c["entry_by_class"][classes]  # (..., M)
+    dist = jnp.square(obs[..., c["cluster_dims"]][..., None, :] - c["entry_features"][jnp.maximum(idx, 0)]).sum(-1)
+    best = jnp.take_along_axis(idx, jnp.argmin(jnp.where(idx >= 0, dist, jnp.inf), -1)[..., None], -1)[..., 0]
+    return c["entry_states"][jnp.maximum(best, 0)]
 
 
 def ti_choice(state: AgentState, obs: jax.Array, goals: jax.Array, classes: jax.Array) -> jax.Array:

@@ -380,6 +380,16 @@ def test_categorical_ti_places_the_chosen_regions_nearest_entry() -> None:
     np.testing.assert_array_equal(medoid, [[1, 1], [1, 1], [5, 5], [20, 20]])
 
 
+def test_each_regions_entries_are_listed_in_data_order() -> None:
+    """nearest_entry compares only the chosen region's entries: their indices, in data order (the first
+    nearest wins ties, as an argmin over all entries would), padded with -1; a region without entries and
+    entries outside Z (class -1) are in no row."""
+    table = rdhrl.entries_by_class(np.array([0, 2, 0, -1, 2, 2]), 3)
+    np.testing.assert_array_equal(table, [[0, 2, -1], [-1, -1, -1], [1, 4, 5]])
+    tie = rdhrl.ti_choice(_entry_state(), jnp.array([[1.0, 1.0]]), jnp.zeros((1, 2)), jnp.array([0]))
+    np.testing.assert_array_equal(tie, [[0, 1]])  # [0, 1] and [2, 1] are equally near: the first
+
+
 def test_categorical_ti_replans_once_in_the_chosen_region() -> None:
     """The reached test is in the cluster features: being in the chosen region re-plans at once;
     anywhere else g^TI is held (an untrained V, which calls every target near, plays no part)."""
