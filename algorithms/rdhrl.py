@@ -55,7 +55,9 @@ Other choices where the paper is silent:
   * TRE's K-Means features (`cluster_features`, Eq. 5 says "states"): "goal" (default) = the suite's
     goal dims, i.e. x-y on pointmaze but the whole 29-D state on antmaze (full-state goals), where
     K-Means then splits by joint configuration and a trajectory "enters" a new block every few
-    steps; "xy" = the agent's position (dims 0-1 of a maze observation), blocks that are places.
+    steps; "xy" = the agent's position (dims 0-1 of a maze observation), blocks that are places;
+    "suite:NAME" = the index set NAME the suite declares in its data's meta["feature_sets"] (e.g.
+    manipspace's "task": the objects' state, not the arm's, so blocks are stages of the task).
   * TE start states s_{t1}: region ENTRY steps that have a next entry on their own trajectory
     (uniform over them); s_{t2} a uniform entry state of z_{i+1} = c_{s_{t2'}} from any trajectory.
   * TE goals: HIQL's value-goal mixture relative to t1 (current / geometric future / random).
@@ -121,6 +123,7 @@ TI_HEADS = ("absolute", "residual", "categorical")
 TI_WEIGHTINGS = ("beta-d", "per-step")
 TI_ENTRIES = ("nearest", "medoid")
 CLUSTER_FEATURES = ("goal", "full", "xy")
+SUITE_FEATURES = "suite:"  # cluster_features "suite:NAME": the dataset's meta["feature_sets"][NAME]
 
 
 @dataclass(frozen=True)
@@ -129,7 +132,8 @@ class RDHRLConfig(hiql.HierarchicalConfig):
     n_clusters: int | None = 60  # N; None = automatic (App. C, third difference of WCSS)
     n_clusters_candidates: tuple[int, ...] = (10, 20, 30, 40, 50, 60, 70, 80, 90, 100)
     min_future_clusters: int = 3  # Z = {c : FDI(c) * N + 2 >= this}; 3 is the paper's FDI > 0
-    cluster_features: str = "goal"  # "goal": the suite's goal dims; "full": all dims; "xy": a maze agent's position
+    # "goal": the suite's goal dims; "full": all dims; "xy": a maze agent's position; "suite:NAME": a suite's set
+    cluster_features: str = "goal"
     tre_seed: int = 0
     # TE (Eq. 8-9) and TI (Eq. 10)
     te_hidden_dims: tuple[int, ...] = (512, 512, 512)
@@ -158,8 +162,13 @@ class RDHRLConfig(hiql.HierarchicalConfig):
 
 
 def validate(cfg: RDHRLConfig) -> None:
+    named_set = cfg.cluster_features.startswith(SUITE_FEATURES) and len(cfg.cluster_features) > len(SUITE_FEATURES)
+    if cfg.cluster_features not in CLUSTER_FEATURES and not named_set:
+        raise HarnessError(
+            f"cluster_features must be one of {', '.join(CLUSTER_FEATURES)} or {SUITE_FEATURES}NAME (a feature set "
+            f"the suite declares); got {cfg.cluster_features!r}"
+        )
     for name, value, valid in (
-        ("cluster_features", cfg.cluster_features, CLUSTER_FEATURES),
         ("ti_target", cfg.ti_target, TI_TARGETS),
         ("ti_head", cfg.ti_head, TI_HEADS),
         ("ti_weighting", cfg.ti_weighting, TI_WEIGHTINGS),
@@ -240,7 +249,17 @@ def tre_tables(
 def cluster_dims(dataset: GoalDataset, config: RDHRLConfig) -> list[int]:
     """The observation dims K-Means (Eq. 5) sees. "goal": the suite's goal dims (all where goals are
     full states, as on antmaze); "full": all; "xy": POSITION_DIMS, the agent's position in a maze
-    dataset, so blocks are places, not joint configurations."""
+    dataset, so blocks are places, not joint configurations; "suite:NAME": the dims the suite lists under NAME
+    in the dataset's meta["feature_sets"] (e.g. manipspace's objects, not the arm)."""
+    if config.cluster_features.startswith(SUITE_FEATURES):
+        name = config.cluster_features[len(SUITE_FEATURES) :]
+        sets = dataset.meta.get("feature_sets") or {}
+        if name not in sets:
+            raise HarnessError(
+                f"cluster_features={config.cluster_features!r}: this dataset declares no feature set {name!r} "
+                f"(it declares: {', '.join(sets) or 'none'})"
+            )
+        return [int(d) for d in sets[name]]
     if config.cluster_features == "xy":
         if maze_of(dataset.meta) is None:
             raise HarnessError(

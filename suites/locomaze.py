@@ -20,11 +20,8 @@ reads them.
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
-import sys
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from functools import cache
 from importlib.resources import files
@@ -32,12 +29,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
-from harness.data.dataset import GoalDataset, from_trajectory_arrays
-from harness.errors import DatasetError, HarnessError
+from harness.data.dataset import GoalDataset
+from harness.errors import HarnessError
 from harness.paths import data_dir
 from harness.suite import EvalTask
+from suites import generation
 from suites.maze_oracle import MazeOracle, vertex_cells
 
 LOCOS = ("point", "ant")
@@ -126,10 +123,6 @@ def maze_map(loco: str, maze: str) -> np.ndarray:
 # ---------------------------------------------------------------- generation
 
 
-def _episode_seed(task: str, seed: int, episode: int) -> int:
-    return int.from_bytes(f"{task}|{seed}|{episode}".encode(), "little") % (2**32 - 1)
-
-
 def oracle_direction(env: Any, oracle: MazeOracle, final_goal: bool = False) -> np.ndarray:
     """Unit vector from the agent's xy to the centre of the next cell on a shortest path to the goal
     (OGBench's oracle: in the goal's own cell, that cell's centre). `final_goal`: in the goal's cell,
@@ -196,10 +189,11 @@ def _generate_episodes(args: tuple[str, str, str, str, int, list[int], int, floa
     action_dim = env.action_space.shape[0]
     out: dict[str, list[np.ndarray]] = {"observations": [], "actions": [], "terminals": [], "qpos": [], "qvel": []}
     for ep in episodes:
-        rng = np.random.default_rng(_episode_seed(task, seed, ep))
-        np.random.seed(_episode_seed(task, seed, ep) % (2**31))  # the env draws reset/goal noise from np.random
+        episode_seed = generation.episode_seed(task, seed, ep)
+        rng = np.random.default_rng(episode_seed)
+        np.random.seed(episode_seed % (2**31))  # the env draws reset/goal noise from np.random
         init_ij, goal_ij = _start_and_goal(rng, kind, oracle, vertices)
-        env.action_space.seed(_episode_seed(task, seed, ep))
+        env.action_space.seed(episode_seed)
         ob, _ = env.reset(seed=int(rng.integers(2**31)), options=dict(task_info=dict(init_ij=init_ij, goal_ij=goal_ij)))
         obs = np.empty((steps, ob.shape[0]), np.float32)
         acts = np.empty((steps, action_dim), np.float32)
@@ -243,26 +237,20 @@ def generate_arrays(
     """
     num_episodes, steps = size
     noise = ACTION_NOISE[loco] if noise is None else noise
-    workers = workers or min(os.cpu_count() or 1, 8)
-    chunk = max(1, min(50, num_episodes // (4 * workers) or 1))
+    workers = generation.worker_count(workers)
     jobs = [
-        (task, loco, maze, kind, seed, list(range(s, min(s + chunk, num_episodes))), steps, noise)
-        for s in range(0, num_episodes, chunk)
+        (task, loco, maze, kind, seed, episodes, steps, noise)
+        for episodes in generation.episode_chunks(num_episodes, workers)
     ]
-    bar = tqdm(total=num_episodes * steps, desc=f"generate {task}{label}", unit="step", disable=not progress)
-    parts = []
-    if workers == 1:
-        for part in map(_generate_episodes, jobs):
-            parts.append(part)
-            bar.update(len(part["terminals"]))
-    else:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(workers, mp_context=context, initializer=_single_threaded_worker) as pool:
-            for part in pool.map(_generate_episodes, jobs):
-                parts.append(part)
-                bar.update(len(part["terminals"]))
-    bar.close()
-    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return generation.run_episode_jobs(
+        _generate_episodes,
+        jobs,
+        num_episodes * steps,
+        f"generate {task}{label}",
+        workers,
+        progress,
+        initializer=_single_threaded_worker,
+    )
 
 
 # ---------------------------------------------------------------- evaluation
@@ -361,28 +349,12 @@ class GeneratedMazes:
 
     def generate(self, task: str, profile: str, seed: int = 0, workers: int | None = None) -> GoalDataset:
         """Generate (or reuse the cached) dataset."""
-        path = self.dataset_path(task, profile, seed)
-        meta = self.meta(task, profile, seed)
-        if path.exists():
-            try:
-                return GoalDataset.load_npz(path, meta=meta)
-            except DatasetError as exc:  # a file we generated: make it again (a user's file is never deleted)
-                print(f"harness: {exc}; regenerating it", file=sys.stderr)
-                path.unlink()
-        from harness.data.loaders import write_ogbench_npz
-
-        arrays = self.arrays(task, profile, seed=seed, workers=workers)
-        write_ogbench_npz(path.with_name(path.stem + "-ogbench.npz"), **arrays)  # loadable by OGBench tools
-        dataset = from_trajectory_arrays(
-            arrays["observations"],
-            arrays["actions"],
-            arrays["terminals"],
-            goal_dims=self.goal_dims,
-            extras={"qpos": arrays["qpos"], "qvel": arrays["qvel"]},
-            meta=meta,
+        return generation.cached_dataset(
+            self.dataset_path(task, profile, seed),
+            self.meta(task, profile, seed),
+            self.goal_dims,
+            lambda: {"": self.arrays(task, profile, seed=seed, workers=workers)},
         )
-        dataset.save_npz(path)
-        return dataset
 
     def meta(self, task: str, profile: str, seed: int) -> dict[str, Any]:
         maze, kind = self.parse(task)

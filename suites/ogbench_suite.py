@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +61,27 @@ def dataset_path(task: str) -> Path:
     return dataset_dir() / f"{task}.npz"
 
 
+@cache
+def _one_action_space_class(cls: type) -> type:
+    """`cls` with one `action_space` per env instead of a property that builds a new Box at every access."""
+    return type(cls.__name__, (cls,), {"action_space": property(lambda self: self._one_action_space)})
+
+
+def keep_one_action_space(env: Any) -> None:
+    """Give `env` one action space, so that seeding it seeds the random actions the env itself draws.
+
+    OGBench's manipulation envs build a new, unseeded Box at every `action_space` access, and their reset takes a
+    few random steps (`self.action_space.sample()`) before it records the goal observation: without this the goal
+    observation differs between two resets with the same seed. Other envs already keep one space: left as they are.
+    """
+    unwrapped = env.unwrapped
+    if unwrapped.action_space is unwrapped.action_space:
+        return
+    space = unwrapped.action_space
+    unwrapped.__class__ = _one_action_space_class(type(unwrapped))
+    unwrapped._one_action_space = space
+
+
 class OGBenchEvalEnv:
     """EvalEnv over the env OGBench makes for a dataset; tasks are chosen with reset options."""
 
@@ -71,6 +93,7 @@ class OGBenchEvalEnv:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self.env = ogbench.make_env_and_datasets(task, env_only=True)
+        keep_one_action_space(self.env)
         self.max_episode_steps = int(self.env.spec.max_episode_steps)
 
     @property
