@@ -1,0 +1,121 @@
+"""Tables of a paired decision for the reports/make-*.sh scripts: arms (columns of `harness report`,
+e.g. `hiql` or `rdhrl[ti_head=categorical]`) from committed run dirs, seeds paired by seed id.
+
+  python reports/paired_tables.py --title T --arm KEY=LABEL ... --pair A,B ... --tasks t1,t2 DIR ...
+
+Prints Markdown: the runs' provenance; for the final evaluation and for the mean over evaluations,
+each (task, seed)'s score per arm, then per task each arm's mean ± std and each pair's paired
+difference with its 95 % CI and p (paired t-test); each evaluation goal's success at the end; the
+learning curves. Only finished cells are scored; unfinished ones are counted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from harness.report import final_scores, paired_comparison  # noqa: E402
+from harness.report.columns import column_key  # noqa: E402
+from harness.report.provenance import provenance  # noqa: E402
+from harness.results import load_results  # noqa: E402
+
+
+def keyed_rows(dirs: Sequence[str], tasks: Sequence[str], arms: Sequence[str]) -> pd.DataFrame:
+    """The rows of `dirs` (those that exist) on `tasks`, with their column key, of the arms asked for."""
+    present = [d for d in dirs if (Path(d.split(":")[0]) / "rows").is_dir()]
+    rows = load_results(present)
+    rows = rows[rows["task"].isin(tasks)]
+    rows = rows.assign(key=[column_key(a, o) for a, o in zip(rows["algo"], rows["overrides"])])
+    return rows[rows["key"].isin(arms)]
+
+
+def _score_lines(scores: pd.DataFrame, arms: dict[str, str], pairs: Sequence[tuple[str, str]]) -> list[str]:
+    out = ["| task | seed | " + " | ".join(arms.values()) + " |", "|---|---:|" + "---:|" * len(arms)]
+    wide = scores.pivot_table(index=["task", "seed"], columns="key", values="score").reindex(columns=list(arms))
+    out += [f"| {t} | {s} | " + " | ".join(_num(v) for v in r) + " |" for (t, s), r in wide.iterrows()]
+    out += ["", "| task | " + " | ".join(f"{lab} (mean ± std, n)" for lab in arms.values()) + " |"]
+    out += ["|---|" + "---:|" * len(arms)]
+    for task, part in scores.groupby("task"):
+        stats = [part.loc[part["key"] == k, "score"].agg(["mean", "std", "count"]) for k in arms]
+        out.append(
+            f"| {task} | "
+            + " | ".join(f"{_num(s['mean'])} ± {_num(s['std'])} ({s['count']:.0f})" for s in stats)
+            + " |"
+        )
+    out += ["", "| task | pair | pairs | mean difference (95% CI) | p |", "|---|---|---:|---:|---:|"]
+    for a, b in pairs:
+        if not {a, b} <= set(scores["key"]):
+            continue
+        for r in paired_comparison(scores, a, b).itertuples():
+            ci = "" if pd.isna(r.ci_low) else f" [{r.ci_low:+.1f}, {r.ci_high:+.1f}]"
+            p = "–" if pd.isna(r.p_value) else f"{r.p_value:.3f}"
+            out.append(f"| {r.task} | {arms[a]} − {arms[b]} | {r.pairs} | {r.mean_diff:+.1f}{ci} | {p} |")
+    return out
+
+
+def _num(value: float) -> str:
+    return "–" if pd.isna(value) else f"{value:.1f}"
+
+
+def tables(rows: pd.DataFrame, arms: dict[str, str], pairs: Sequence[tuple[str, str]], tasks: Sequence[str]) -> str:
+    out = []
+    for mode, title in (("final", "the final evaluation"), ("mean", "the mean over the evaluations")):
+        scores = final_scores(rows.drop(columns="key"), mode)
+        scores = scores.assign(key=[column_key(a, o) for a, o in zip(scores["algo"], scores["overrides"])])
+        unfinished = scores[~scores["finished"].astype(bool)]
+        out += [f"\n## Scored by {title}\n"]
+        if len(unfinished):
+            out += [f"Unfinished cells left out: {len(unfinished)} ({', '.join(sorted(set(unfinished['key'])))}).\n"]
+        out += _score_lines(scores[scores["finished"].astype(bool)], arms, pairs)
+    final = rows[rows["final"].astype(bool)]
+    goals = sorted(c for c in rows.columns if c.startswith("task/"))
+    out += ["\n## Per evaluation goal at the final evaluation (mean success over seeds, %)\n"]
+    out += ["| task | arm | seeds | " + " | ".join(g.removeprefix("task/") for g in goals) + " |"]
+    out += ["|---|---|---:|" + "---:|" * len(goals)]
+    for (task, key), part in final.groupby(["task", "key"]):
+        out.append(f"| {task} | {arms[key]} | {len(part)} | " + " | ".join(_num(part[g].mean()) for g in goals) + " |")
+    out += ["\n## Learning curves (mean over seeds at each evaluation; n seeds)\n"]
+    curve = rows.groupby(["task", "key", "step"])["score"].agg(["mean", "count"]).reset_index()
+    for task in tasks:
+        part = curve[curve["task"] == task]
+        if part.empty:
+            continue
+        wide = part.pivot_table(index="step", columns="key", values=["mean", "count"]).sort_index()
+        keys = [k for k in arms if ("mean", k) in wide.columns]
+        out += [f"{task}:\n", "| step | " + " | ".join(arms[k] for k in keys) + " |", "|---:|" + "---:|" * len(keys)]
+        for step, r in wide.iterrows():
+            cells = [f"{_num(r[('mean', k)])} ({_num(r[('count', k)]).removesuffix('.0')})" for k in keys]
+            out.append(f"| {step} | " + " | ".join(cells) + " |")
+        out.append("")
+    return "\n".join(out)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("dirs", nargs="+")
+    p.add_argument("--title", required=True)
+    p.add_argument("--note", default="")
+    p.add_argument("--arm", action="append", required=True, help="KEY=LABEL, in column order")
+    p.add_argument("--pair", action="append", default=[], help="A,B: the paired difference A - B (labels)")
+    p.add_argument("--tasks", required=True)
+    args = p.parse_args()
+    arms = {a.rsplit("=", 1)[0]: a.rsplit("=", 1)[1] for a in args.arm}
+    by_label = {label: key for key, label in arms.items()}
+    pairs = [tuple(by_label[x] for x in pair.split(",")) for pair in args.pair]
+    tasks = args.tasks.split(",")
+    rows = keyed_rows(args.dirs, tasks, list(arms))
+    print(f"# {args.title}\n")
+    print(args.note + "\n" if args.note else "", end="")
+    print("Runs (command, profile, revision, versions):\n")
+    present = [d for d in args.dirs if (Path(d.split(":")[0]) / "rows").is_dir()]
+    print("\n".join(f"- {line}" for line in provenance(present)))
+    print(tables(rows, arms, pairs, tasks))
+
+
+if __name__ == "__main__":
+    main()
