@@ -225,7 +225,7 @@ def estimate(costs: Mapping[str, CellCost], slots: int) -> GridEstimate:
 
 
 def hours(seconds: float) -> str:
-    if seconds < 60:
+    if seconds < 300:
         return f"{seconds:.0f} s"
     if seconds < 3600:
         return f"{seconds / 60:.0f} min"
@@ -280,19 +280,24 @@ class Plan:
             )
         return out
 
-    def lines(self, gpus: float) -> list[str]:
-        return estimate_lines(estimate(self.costs(), self.slots), self.rates, self.where, gpus)
+    def lines(self, gpus: float, root: Path | None = None) -> list[str]:
+        """The price (`estimate_lines`); with run dir `root`, of what is left there (`left`)."""
+        costs = self.left(root) if root is not None else self.costs()
+        return estimate_lines(estimate(costs, self.slots), self.rates, self.where, gpus)
 
-    def remaining_s(self, root: Path, done: Iterable[str]) -> float:
-        """Wall seconds left: the unfinished cells' predicted costs, at rates updated from run dir `root`'s
-        own rows, less what each has spent."""
+    def left(self, root: Path, done: Iterable[str] = ()) -> dict[str, CellCost]:
+        """The cost left of each cell not in `done`: its predicted cost at rates updated from run dir
+        `root`'s own rows, less the wall time its rows say it has spent."""
         measured = run_measurements(root)
         rates = self.rates.updated(fit_rates(measured, source="this run's rows")) if measured else self.rates
         spent = {m.cell_id: m.wall_s for m in measured}
         finished = set(done)
-        left = {
+        return {
             k: CellCost(0.0, max(0.0, cost.total_s - spent.get(k, 0.0)), 0.0)
             for k, cost in self.costs(rates).items()
             if k not in finished
         }
-        return estimate(left, self.slots).wall_s
+
+    def remaining_s(self, root: Path, done: Iterable[str]) -> float:
+        """Wall seconds left in run dir `root` (`left`, scheduled on the plan's slots)."""
+        return estimate(self.left(root, done), self.slots).wall_s

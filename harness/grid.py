@@ -320,7 +320,7 @@ def _drive(cells: Sequence[Cell], todo: list[Cell], store: ResultsStore, opts: G
     check_resumable(store, record)
     groups = seed_groups(todo, size)
     plan = plan_for(todo, budgets, opts, ray.cluster_resources() if todo else {})
-    for line in plan.lines(opts.gpus):
+    for line in plan.lines(opts.gpus, store.root):
         print(line, file=sys.stderr, flush=True)
     print(
         f"grid: {len(cells)} cells, {len(todo)} to run in {len(groups)} Ray tasks; seed groups of up to {size} ({why})",

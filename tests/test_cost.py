@@ -105,6 +105,7 @@ def test_remaining_time_uses_the_runs_own_rates_and_what_each_cell_spent(tmp_pat
     # seed 0 costs 100 s at the run's rate and has spent 50; seed 1 has not started: 100 s
     assert plan.remaining_s(tmp_path, []) == pytest.approx(50.0 + 100.0)
     assert plan.remaining_s(tmp_path, [cells[0].cell_id]) == pytest.approx(100.0)
+    assert "1 at a time here: about 150 s (150 s of cell time" in plan.lines(0.0, tmp_path)[0]  # a resumed run's price
     assert Plan(cells, budgets, sizes, shipped, 2, "here").remaining_s(tmp_path, []) == pytest.approx(100.0)
 
 
@@ -121,7 +122,7 @@ def test_the_progress_lines_say_how_long_is_left(tmp_path: Path, capsys: pytest.
     view = GridProgress(store, cells, plan=Plan(cells, budgets, {c.cell_id: 1.0 for c in cells}, shipped, 1, "here"))
     view.refresh(running=[cells[1]])
     printed = " ".join(capsys.readouterr().err.split())  # rich wraps at the terminal's width
-    assert "(1/2 done, 0 failed; about 2 min left)" in printed  # seed 1: 10k x 15 ms = 150 s
+    assert "(1/2 done, 0 failed; about 150 s left)" in printed  # seed 1: 10k x 15 ms = 150 s
 
 
 def test_the_dry_run_prints_the_price_first_and_sends_a_huge_grid_elsewhere() -> None:
