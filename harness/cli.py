@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 from harness.errors import HarnessError
 
 if TYPE_CHECKING:
+    from harness.report import ReportOptions
     from harness.results import Cell
 
 
@@ -191,24 +192,31 @@ def cmd_run(args: argparse.Namespace) -> int:
     return run_grid(cells, opts, sys.argv[1:])
 
 
-def cmd_report(args: argparse.Namespace) -> int:
-    from harness.report import render_report
+def report_options(args: argparse.Namespace) -> ReportOptions:
+    """The `harness report` flags as the one `ReportOptions` that `render_report` takes."""
+    from harness.report import ReportOptions
 
-    text = render_report(
-        args.dirs,
+    return ReportOptions(
         fmt=args.format,
         preset=args.preset,
+        algos=tuple(_csv(args.algos)) if args.algos else None,
         mode=args.mode,
         rows_axis=args.rows,
         reference=args.reference,
         plots_dir=Path(args.plots) if args.plots else None,
-        metrics=_csv(args.metrics or ""),
+        metrics=tuple(_csv(args.metrics or "")),
         curves=args.curves,
         goals=args.goals,
         costs=args.costs,
-        tasks=_csv(args.tasks) if args.tasks else None,
+        tasks=tuple(_csv(args.tasks)) if args.tasks else None,
         allow_mixed_data=args.allow_mixed_data,
     )
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from harness.report import render_report
+
+    text = render_report(args.dirs, report_options(args))
     if args.output:
         Path(args.output).write_text(text)
         print(f"wrote {args.output}")
@@ -306,6 +314,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--format", default="markdown", choices=["markdown", "latex", "csv"])
     rep.add_argument(
         "--preset", default="main", help="a preset of a registered paper (harness.papers); NAME:ALGO for a sweep preset"
+    )
+    rep.add_argument(
+        "--algos",
+        help="comma-separated: the table's algorithms, in column order (default: the preset's, then every other "
+        "algorithm in the run dirs, by name)",
     )
     rep.add_argument("--metrics", help="comma-separated training metrics to tabulate (e.g. ti_error,ti_beats_stay)")
     rep.add_argument("--curves", action="store_true", help="add a table per task of the score at every evaluation")

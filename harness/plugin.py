@@ -40,7 +40,8 @@ The engine owns jit, lax.scan, vmap over seeds, checkpoints and NaN detection, a
 - Every state is pickled (after `jax.device_get`) into checkpoints.
 
 Each assumption the engine can check is checked where it first applies, as one HarnessError line:
-callables and configs when the `Algorithm` is constructed (so a broken plugin fails to load), the state
+callables and configs (among them the `cpu` and `smoke` profiles every plugin has, `REQUIRED_PROFILES`) when
+the `Algorithm` is constructed (so a broken plugin fails to load, naming itself), the state
 after `init` (`check_state`), the tracing of `sample` before training (`check_sample`).
 """
 
@@ -200,9 +201,13 @@ def _callable_problem(algo: Algorithm) -> str | None:
     return None
 
 
+# The profiles every plugin has: `cpu` (a grid on a laptop, `harness run`'s default) and `smoke` (the tests').
+REQUIRED_PROFILES = ("cpu", "smoke")
+
+
 def _config_problem(configs: Mapping[str, Any]) -> str | None:
-    """What is wrong with the profiles' configs, or None: no profile, or a config that is not a frozen,
-    hashable dataclass instance."""
+    """What is wrong with the profiles' configs, or None: no profile, a config that is not a frozen,
+    hashable dataclass instance, or a missing REQUIRED_PROFILES profile."""
     if not configs:
         return "configs names no profile"
     for profile, config in configs.items():
@@ -215,6 +220,12 @@ def _config_problem(configs: Mapping[str, Any]) -> str | None:
             hash(config)
         except TypeError as exc:
             return f"{what} must be hashable (tuples, not lists): {exc}"
+    missing = [p for p in REQUIRED_PROFILES if p not in configs]
+    if missing:
+        return (
+            f"configs has no {' or '.join(missing)} profile (it has {', '.join(configs)}; every plugin needs "
+            f"{', '.join(REQUIRED_PROFILES)})"
+        )
     return None
 
 

@@ -33,12 +33,12 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
   echo
   echo "## RD-HGCBC against HGCBC"
   echo
-  $H report $MAIN --preset hgcbc --plots $FIG/hgcbc
+  $H report $MAIN --preset hgcbc --algos hgcbc,rdhgcbc --plots $FIG/hgcbc
   if [ -n "$ABLATION" ]; then
     echo
     echo "## Ablation table"
     echo
-    $H report $ABLATION $MAIN --preset ablation --tasks "$ABLATION_TASKS" --curves --goals --costs --plots $FIG/ablation
+    $H report $ABLATION $MAIN --preset ablation --algos hiql,rdhrl-tre,rdhrl-hp,rdhrl-te,rdhrl-cu,rdhrl-ti,rdhrl --tasks "$ABLATION_TASKS" --curves --goals --costs --plots $FIG/ablation
   fi
   if [ -n "$(present sweep-antmaze-cluster-features)" ]; then
     echo

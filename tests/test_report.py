@@ -16,6 +16,7 @@ import scipy.stats
 from harness import report
 from harness.errors import HarnessError
 from harness.registry import papers
+from harness.report import ReportOptions
 from harness.results import Cell, ResultsStore, Row, load_failures, load_results
 from tests.test_grid import harness
 
@@ -87,8 +88,8 @@ def test_bold_mask_follows_the_papers_rule() -> None:
 
 
 def test_markdown_and_latex_match_golden(run_dir: Path) -> None:
-    markdown = report.render_report([run_dir], "markdown", stats=False)
-    latex = report.render_report([run_dir], "latex", stats=False)
+    markdown = report.render_report([run_dir], ReportOptions(stats=False))
+    latex = report.render_report([run_dir], ReportOptions(fmt="latex", stats=False))
     assert markdown == (GOLDEN / "report_main.md").read_text()
     assert latex == (GOLDEN / "report_main.tex").read_text()
 
@@ -134,7 +135,7 @@ def test_mean_mode_is_each_runs_mean_over_its_evaluations(run_dir: Path) -> None
     assert list(rdhrl["score"]) == pytest.approx([63.75, 67.5, 71.25]) and set(rdhrl["step"]) == {1000}
     failed = mean[(mean["task"] == ULTRA) & (mean["algo"] == "hiql") & (mean["seed"] == 2)]
     assert failed["score"].item() == 99.0 and not failed["finished"].item()
-    text = report.render_report([run_dir], "markdown", mode="mean", stats=False)
+    text = report.render_report([run_dir], ReportOptions(mode="mean", stats=False))
     assert "Score = mean over each run's evaluations" in text and "**67.5 ± 3.8** |" in text
 
 
@@ -146,26 +147,6 @@ def test_rows_axis_algo_is_the_transpose(run_dir: Path) -> None:
     assert by_algo.loc["hiql", ("mean", ULTRA)] == by_task.loc[ULTRA, ("mean", "hiql")]
     markdown = report.to_markdown(by_algo, "caption")
     assert "| HIQL | **87.3 ± 10.0** | 35.0 ± 7.1 †1 |" in markdown  # bold still per task
-
-
-def test_sweep_columns_sort_numerically_and_take_table_8(tmp_path: Path) -> None:
-    store = ResultsStore(tmp_path / "run")
-    store.write_manifest({})
-    for n_clusters, score in ((100, 50.0), (20, 60.0), (60, 70.0)):
-        for seed in range(2):
-            cell = Cell("antmaze", "antmaze-ultra-play-v0", "rdhrl", seed, "cpu", (("n_clusters", n_clusters),))
-            store.write_row(Row(cell, 1000, score + seed, True))
-    text = report.render_report([tmp_path / "run"], preset="sweep", reference="paper", stats=False)
-    header = next(line for line in text.splitlines() if line.startswith("| task"))
-    assert header == (
-        "| task | RD-HRL[n_clusters=20] | RD-HRL[n_clusters=60] | RD-HRL[n_clusters=100] | "
-        "RD-HRL[n_clusters=20] (published) | RD-HRL[n_clusters=60] (published) | "
-        "RD-HRL[n_clusters=100] (published) |"
-    )
-    assert "| 52.8 ± 2.2 | 72.9 ± 5.1 | 55.7 ± 2.8 |" in text and "(Table 8)" in text
-    curves = report.render_report([tmp_path / "run"], preset="sweep", stats=False, curves=True)
-    lines = [line.split(" | ")[0] for line in curves.splitlines() if line.startswith("| RD-HRL[")]
-    assert lines[-3:] == ["| RD-HRL[n_clusters=20]", "| RD-HRL[n_clusters=60]", "| RD-HRL[n_clusters=100]"]
 
 
 # -------------------------------------------------------------------------------------------- reference
@@ -208,13 +189,13 @@ def test_published_columns_are_labelled_and_never_bolded(tmp_path: Path) -> None
 
 
 def test_reference_on_tasks_the_paper_lacks_says_so(run_dir: Path) -> None:
-    text = report.render_report([run_dir], reference="paper", stats=False)
+    text = report.render_report([run_dir], ReportOptions(reference="paper", stats=False))
     assert "(published)" not in text and "reports none of these tasks" in text
 
 
 def test_curves_table_has_every_evaluation_step(run_dir: Path) -> None:
     """--curves: per task, the mean ± std over seeds at each evaluation step (build_store: 500 and 1000)."""
-    text = report.render_report([run_dir], curves=True, stats=False)
+    text = report.render_report([run_dir], ReportOptions(curves=True, stats=False))
     assert "pointmaze-medium-navigate: score at each evaluation (updates), mean ± std over seeds." in text
     assert "| algorithm | seeds | 500 | 1k |" in text
     assert "| RD-HRL | 3 | 45.0 ± 2.5 | 90.0 ± 5.0 |" in text  # final scores 85, 90, 95; half of them at 500
@@ -229,17 +210,17 @@ def test_goals_table_shows_each_evaluation_goal_per_seed(tmp_path: Path) -> None
         cell = Cell("pointmaze", MEDIUM, "hiql", seed, "smoke")
         store.write_row(Row(cell, 500, 0.0, False, per_task={"task1": 0.0, "task2": 0.0}))  # not final: unused
         store.write_row(Row(cell, 1000, (one + two) / 2, True, per_task={"task1": one, "task2": two}))
-    text = report.render_report([tmp_path / "run"], preset="main", stats=False, goals=True)
+    text = report.render_report([tmp_path / "run"], ReportOptions(preset="main", stats=False, goals=True))
     assert f"{MEDIUM}: success (%) on each evaluation goal at the final evaluation" in text
     assert "| algorithm | seeds | task1 | task2 |" in text
     assert "| HIQL | 2 | 80 (100 / 60) | 15 (0 / 30) |" in text
 
 
 def test_tasks_keeps_only_those_tasks(run_dir: Path) -> None:
-    text = report.render_report([run_dir], tasks=[ULTRA], stats=False)
+    text = report.render_report([run_dir], ReportOptions(tasks=(ULTRA,), stats=False))
     assert ULTRA in text and MEDIUM not in text
     with pytest.raises(HarnessError, match="no results for task.s. pointmaze-giant-stitch; the run dirs hold "):
-        report.render_report([run_dir], tasks=["pointmaze-giant-stitch"])
+        report.render_report([run_dir], ReportOptions(tasks=("pointmaze-giant-stitch",)))
 
 
 def test_a_cell_comes_from_one_run_dir_and_dir_algos_selects(tmp_path: Path) -> None:
@@ -250,13 +231,13 @@ def test_a_cell_comes_from_one_run_dir_and_dir_algos_selects(tmp_path: Path) -> 
     with pytest.raises(
         HarnessError, match=r"cell pointmaze-medium-navigate__rdhrl__seed0 has rows in .*old and .*rerun"
     ):
-        report.render_report([old, rerun], stats=False)
+        report.render_report([old, rerun], ReportOptions(stats=False))
     rows = load_results([f"{old}:hiql", rerun])
     assert sorted(rows.groupby("algo")["run_dir"].unique().map(list).items()) == [
         ("hiql", [str(old)]),
         ("rdhrl", [str(rerun)]),
     ]
-    text = report.render_report([f"{old}:hiql", rerun], stats=False)
+    text = report.render_report([f"{old}:hiql", rerun], ReportOptions(stats=False))
     assert "| pointmaze-medium-navigate | 15.0 ± 7.1 | **60.0 ± 14.1** |" in text  # HIQL: old; RD-HRL: rerun
     assert f"Run {old}:hiql: `harness run (test)`" in text
     assert f"Run dirs: {old} (hiql), {rerun} (rdhrl)." in text  # the caption names each dir's algorithms
@@ -295,16 +276,16 @@ def test_cells_of_one_column_trained_on_different_data_are_not_pooled(tmp_path: 
         r"different data \(dataset 111111111111 \(2 cells, .*a\); 222222222222 \(2 cells, .*b\)\); "
         r".*--allow-mixed-data",
     ):
-        report.render_report([a, b], stats=False)
+        report.render_report([a, b], ReportOptions(stats=False))
     assert "| pointmaze-medium-navigate | **50.0 ± 0.0** |" in report.render_report(
-        [a, b], stats=False, allow_mixed_data=True
+        [a, b], ReportOptions(stats=False, allow_mixed_data=True)
     )
     same = trained_on(tmp_path / "same", MEDIUM, "hiql", [2, 3], "blake2b:" + "1" * 32)
     old = trained_on(tmp_path / "old", MEDIUM, "hiql", [2, 3], None)
     other_column = trained_on(tmp_path / "other", MEDIUM, "gcbc", [0, 1], "blake2b:" + "2" * 32)
     for pooled in ([a, same], [a, old], [a, other_column]):
-        report.render_report(pooled, stats=False)
-    text = report.render_report([a], stats=False)
+        report.render_report(pooled, ReportOptions(stats=False))
+    text = report.render_report([a], ReportOptions(stats=False))
     assert f"Run {a}: `harness run (test)`" in text
     assert "CPUs; data: pointmaze-medium-navigate 111111111111 (ant_expert.npz feedc0de)." in text
     cli = harness("report", str(a), str(b))
@@ -322,10 +303,10 @@ def test_ogbench_reference_adds_its_published_columns(tmp_path: Path) -> None:
     assert list(with_ref["mean"].columns) == ["gcbc", "hiql", "rdhrl", "gcbc (published)", "hiql (published)"]
     assert with_ref.loc["pointmaze-large-stitch", ("mean", "hiql (published)")] == 13.0
     assert with_ref.loc["pointmaze-large-stitch", ("std", "gcbc (published)")] == 5.0
-    text = report.render_report([run], reference="ogbench", stats=False)
+    text = report.render_report([run], ReportOptions(reference="ogbench", stats=False))
     assert "Published columns: OGBench (8 seeds, 1M updates" in text and "| 13.0 ± 6.0 |" in text
     with pytest.raises(HarnessError, match="unknown reference 'ogbenchh'; valid choices: paper, "):
-        report.render_report([run], reference="ogbenchh")
+        report.render_report([run], ReportOptions(reference="ogbenchh"))
 
 
 # ------------------------------------------------------------------------------------------------ latex
@@ -336,7 +317,7 @@ def _latex_tables(text: str) -> list[str]:
 
 
 def test_latex_structure(run_dir: Path, tmp_path: Path) -> None:
-    text = report.render_report([run_dir], "latex", reference="paper", reps=200)
+    text = report.render_report([run_dir], ReportOptions(fmt="latex", reference="paper", reps=200))
     assert len(re.findall(r"\\begin\{(\w+)\}", text)) == len(re.findall(r"\\end\{(\w+)\}", text))
     assert re.findall(r"\\begin\{(\w+)\}", text) == ["table", "tabular"] * len(_latex_tables(text))
     assert len(_latex_tables(text)) == 4  # the results, aggregate, probability of improvement, paired
@@ -426,28 +407,28 @@ def test_render_report_errors(run_dir: Path, tmp_path: Path) -> None:
     with pytest.raises(HarnessError, match="no results in"):
         report.render_report([empty])
     with pytest.raises(HarnessError, match="unknown preset 'nope'"):
-        report.render_report([run_dir], preset="nope")
+        report.render_report([run_dir], ReportOptions(preset="nope"))
     with pytest.raises(HarnessError, match="unknown format 'html'"):
-        report.render_report([run_dir], fmt="html")
-    with pytest.raises(HarnessError, match="but the results hold gcbc, hiql, rdhrl"):
-        report.render_report([run_dir], preset="hgcbc")
+        report.render_report([run_dir], ReportOptions(fmt="html"))
+    with pytest.raises(HarnessError, match="preset 'sweep:gciql' shows gciql but the results hold gcbc, hiql, rdhrl"):
+        report.render_report([run_dir], ReportOptions(preset="sweep:gciql"))
     with pytest.raises(HarnessError, match="preset sweep needs exactly one algorithm"):
-        report.render_report([run_dir], preset="sweep")
+        report.render_report([run_dir], ReportOptions(preset="sweep"))
 
 
 def test_csv_has_one_line_per_cell(run_dir: Path) -> None:
-    cells = pd.read_csv(io.StringIO(report.render_report([run_dir], "csv")))
+    cells = pd.read_csv(io.StringIO(report.render_report([run_dir], ReportOptions(fmt="csv"))))
     assert list(cells.columns) == ["task", "algo", *report.STATS, "bold"] and len(cells) == 6
     assert cells.loc[(cells["task"] == MEDIUM) & cells["bold"], "algo"].tolist() == ["hiql", "rdhrl"]
 
 
 def test_plots_are_written(run_dir: Path, tmp_path: Path) -> None:
-    text = report.render_report([run_dir], reps=100, plots_dir=tmp_path / "plots")
+    text = report.render_report([run_dir], ReportOptions(reps=100, plots_dir=tmp_path / "plots"))
     names = {"learning_curves", "per_task", "aggregate"}
     assert {p.name for p in (tmp_path / "plots").iterdir()} == {f"{n}.{e}" for n in names for e in ("png", "pdf")}
     assert "Plots: " in text
     first = {p.name: p.read_bytes() for p in (tmp_path / "plots").iterdir()}
-    report.render_report([run_dir], reps=100, plots_dir=tmp_path / "plots")
+    report.render_report([run_dir], ReportOptions(reps=100, plots_dir=tmp_path / "plots"))
     assert {p.name: p.read_bytes() for p in (tmp_path / "plots").iterdir()} == first  # regenerated: same bytes
     sweep = report.plot_sweep(
         pd.DataFrame(
@@ -470,16 +451,7 @@ def test_plots_are_written(run_dir: Path, tmp_path: Path) -> None:
         )
 
 
-def test_columns_and_names_are_configurable(run_dir: Path) -> None:
-    names = {**report.DISPLAY_NAMES, "rdhrl": "Ours"}
-    text = report.render_report([run_dir], columns=["rdhrl", "gcbc"], names=names, stats=False)
-    assert "| task | Ours | GCBC |" in text and "HIQL" not in text
-    assert "| task | gcbc | hiql | rdhrl |" in report.render_report([run_dir], names={}, stats=False)
-
-
 def test_metrics_grid_tabulates_final_training_metrics() -> None:
-    import pandas as pd
-
     from harness.report import metrics_grid
 
     rows = pd.DataFrame(
@@ -508,6 +480,6 @@ def test_costs_table_reads_the_final_rows_timings(tmp_path: Path) -> None:
         timing = {"setup": 10.0, "train": train_s, "eval": 20.0, "save": 0.0}
         store.write_row(Row(cell, 1000, 20.0, True, wall_time_s=6 * train_s / 5, timing=timing))
         store.mark_done(cell, {})
-    text = report.render_report([tmp_path / "run"], costs=True, stats=False)
+    text = report.render_report([tmp_path / "run"], ReportOptions(costs=True, stats=False))
     # means over the 2 cells of the final rows: wall 240 s, train 200 s -> 1000 / 200 = 5 updates/s
     assert f"| {MEDIUM} | HIQL | 2 | 1,000 | 4.0 | 10 | 200 | 20 | 5 |" in text

@@ -1,6 +1,7 @@
 """Tables, statistics and plots of one or more run directories, in the format of a paper's tables.
 
-Pipeline (each step is a small pure function; `render_report` ties them together for the CLI):
+Pipeline (each step is a small pure function; `render_report` ties them together for the CLI, as a
+`ReportOptions` says):
 
     rows   = load_results(dirs)                  one row per (cell, evaluation step)
     scores = final_scores(rows, mode)            one score per (task, algo, overrides, seed)
@@ -12,6 +13,8 @@ Conventions, stated once:
 - std is the sample standard deviation (ddof=1) over seeds; a cell with one seed has no std (shown without
   "±"). The paper does not say which it uses.
 - A column is an algorithm, or "algo[overrides]" when the cell has config overrides (so sweeps work).
+- The columns: a preset's algorithms in its order, then every other algorithm the run dirs hold, by name
+  (a sweep preset: one algorithm's overrides); `ReportOptions.algos` (`--algos`) chooses and orders them.
 - Seeds of a failed cell (failed/<cell>.json, and no final row in any run dir) are left out of the mean;
   a cell with failed, missing or unfinished seeds carries a † footnote such as "n=3/5 seeds, 2 failed".
   Unfinished = no final evaluation yet: its latest evaluation (mode "final") is used and counted.
@@ -22,10 +25,12 @@ Conventions, stated once:
 
 Modules: `columns` (column keys and shown names), `scores` (scores, summary table, bolding), `reference`
 (published columns), `render` (Markdown, LaTeX, CSV), `stats` (rliable intervals, probability of improvement,
-paired test), `plots`, `provenance`, `assemble` (`render_report`). Every public name is importable from here.
+paired test), `plots`, `provenance`, `assemble` (`ReportOptions`, `render_report`). The report's API is
+importable from here; the helpers the modules share are public names of the module they belong to
+(e.g. `columns.ordered_keys`, `scores.task_rows`, `render.render_grid`).
 """
 
-from harness.report.assemble import check_metrics, metrics_grid, render_report
+from harness.report.assemble import ReportOptions, check_metrics, metrics_grid, render_report
 from harness.report.columns import (
     AXES,
     CELL,
@@ -41,11 +46,10 @@ from harness.report.columns import (
 from harness.report.plots import plot_aggregate, plot_learning_curves, plot_per_task_bars, plot_sweep
 from harness.report.provenance import check_same_data, data_by_cell, provenance
 from harness.report.reference import add_reference, reference_caption
-from harness.report.render import report_caption, to_csv, to_latex, to_markdown
+from harness.report.render import Grid, report_caption, to_csv, to_latex, to_markdown
 from harness.report.scores import BOLD_FRACTION, bold_mask, drop_failed, failed_seeds, final_scores, summary_table
 from harness.report.stats import (
     POOLED,
-    Grid,
     aggregate_intervals,
     paired_comparison,
     probability_of_improvement,
@@ -60,6 +64,7 @@ __all__ = [
     "FORMATS",
     "MODES",
     "PUBLISHED",
+    "ReportOptions",
     "STATS",
     "Grid",
     "add_reference",

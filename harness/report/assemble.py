@@ -1,8 +1,10 @@
-"""`render_report`: the report of run dirs for the CLI, from a preset's table, statistics, metrics and plots."""
+"""`render_report`: the report of run dirs for the CLI, from a preset's table, statistics, metrics and plots;
+`ReportOptions`: what it shows, built once (by the CLI from its flags)."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
@@ -14,43 +16,66 @@ from harness.report.columns import (
     DISPLAY_NAMES,
     FORMATS,
     MODES,
-    _check,
-    _measured,
-    _number,
-    _ordered_keys,
-    _with_keys,
+    as_number,
+    check_choice,
     display_label,
+    measured_keys,
+    ordered_keys,
     parse_overrides,
+    with_keys,
 )
 from harness.report.plots import plot_aggregate, plot_learning_curves, plot_per_task_bars, plot_sweep
 from harness.report.provenance import check_same_data, data_by_cell, provenance
 from harness.report.reference import add_reference, reference_caption, reference_source
-from harness.report.render import (
-    _LATEX,
-    _MARKDOWN,
-    _latex_grid,
-    _markdown_grid,
-    report_caption,
-    to_csv,
-    to_latex,
-    to_markdown,
-)
-from harness.report.scores import _task_rows, drop_failed, final_scores, summary_table
-from harness.report.stats import _stats_grids
+from harness.report.render import Grid, comment, render_grid, render_table, report_caption, to_csv
+from harness.report.scores import drop_failed, final_scores, summary_table, task_rows
+from harness.report.stats import stats_grids
 from harness.results import RunSource, load_failures, load_results, run_source
 
 
-def _preset_algos(preset: str, scores: pd.DataFrame) -> tuple[str, Preset, list[str]]:
-    """(preset name, the preset, its algorithms). A sweep preset (`Preset.algos` None) takes the one
-    algorithm run with several overrides, or ALGO of "NAME:ALGO"."""
-    name, _, algo = preset.partition(":")
-    chosen = find_preset(name)[1]
-    if chosen.algos is not None:
-        if algo:
-            raise HarnessError(f"only a sweep preset takes an algorithm (NAME:ALGO), not {preset!r}")
-        return name, chosen, list(chosen.algos)
-    if algo:
-        return name, chosen, [algo]
+@dataclass(frozen=True)
+class ReportOptions:
+    """What `render_report` shows; a format, mode or rows axis it does not know is a one-line HarnessError here.
+
+    fmt: "markdown", "latex" or "csv" (csv: the table only). preset: the name of a registered paper's preset
+    (`harness.paper`); NAME:ALGO for a sweep preset (the columns are one algorithm's overrides). algos: the
+    table's algorithms, in column order (`--algos`); None: the preset's, then every other algorithm the results
+    hold, by name (a sweep preset: its one algorithm). mode: a run's score (`MODES`). rows_axis: "task" or
+    "algo". reference: published columns: "paper" for the preset's own paper, or a registered paper's name
+    such as "ogbench". plots_dir: where figures go (PNG and PDF). stats: the rliable statistics (not in csv);
+    reps: their bootstrap resamples. names: algorithm -> shown name (default: their `display_name`).
+    metrics: a table of those logged training metrics at the final evaluation. curves: a table per task of
+    the score at every evaluation step. goals: a table per task of each evaluation goal's final success.
+    costs: a table of what each cell cost (time per phase). tasks: only those tasks' rows. allow_mixed_data:
+    pool cells of one task and column that were trained on different data (refused by default; cells whose
+    data were not recorded are never refused).
+    """
+
+    fmt: str = "markdown"
+    preset: str = "main"
+    algos: tuple[str, ...] | None = None
+    mode: str = "final"
+    rows_axis: str = "task"
+    reference: str | None = None
+    plots_dir: Path | None = None
+    stats: bool = True
+    reps: int = 2000
+    names: Mapping[str, str] = field(default_factory=lambda: DISPLAY_NAMES)
+    metrics: tuple[str, ...] = ()
+    curves: bool = False
+    goals: bool = False
+    costs: bool = False
+    tasks: tuple[str, ...] | None = None
+    allow_mixed_data: bool = False
+
+    def __post_init__(self) -> None:
+        check_choice(self.fmt, FORMATS, "format")
+        check_choice(self.mode, MODES, "mode")
+        check_choice(self.rows_axis, AXES, "rows axis")
+
+
+def _swept_algo(name: str, scores: pd.DataFrame) -> str:
+    """The one algorithm run with several overrides, the columns of sweep preset `name` given without ALGO."""
     counts = scores.groupby("algo")["overrides"].nunique()
     swept = sorted(counts[counts > 1].index)
     if len(swept) != 1:
@@ -58,7 +83,36 @@ def _preset_algos(preset: str, scores: pd.DataFrame) -> tuple[str, Preset, list[
             f"preset {name} needs exactly one algorithm run with several overrides, found "
             f"{', '.join(swept) or 'none'}; name it with --preset {name}:ALGO"
         )
-    return name, chosen, swept
+    return swept[0]
+
+
+def _table_algos(
+    preset: str, scores: pd.DataFrame, algos: Sequence[str] | None = None, tasks: Sequence[str] | None = None
+) -> tuple[str, Preset, list[str]]:
+    """(preset name, the preset, the table's algorithms in column order) for `final_scores` output.
+
+    `algos` (`--algos`): those, in that order; one the scores do not hold is a one-line HarnessError naming
+    what they hold (`tasks`: the tasks they were restricted to, for the message). Otherwise a preset that
+    names its columns (`Preset.algos`) shows them in its order, then every other algorithm of the scores,
+    by name; a sweep preset (`Preset.algos` None) shows one algorithm's overrides: ALGO of "NAME:ALGO", or
+    the one algorithm run with several overrides."""
+    name, _, algo = preset.partition(":")
+    chosen = find_preset(name)[1]
+    if chosen.algos is not None and algo:
+        raise HarnessError(f"only a sweep preset takes an algorithm (NAME:ALGO), not {preset!r}")
+    held = sorted(scores["algo"].unique())
+    if algos is not None:
+        unknown = [a for a in algos if a not in held]
+        if unknown:
+            where = f" on {', '.join(tasks)}" if tasks is not None else ""
+            raise HarnessError(
+                f"--algos names {', '.join(unknown)}, which the run dirs do not hold{where}; "
+                f"they hold {', '.join(held)}"
+            )
+        return name, chosen, list(algos)
+    if chosen.algos is None:
+        return name, chosen, [algo or _swept_algo(name, scores)]
+    return name, chosen, [*chosen.algos, *(a for a in held if a not in chosen.algos)]
 
 
 def check_metrics(rows: pd.DataFrame, metrics: Sequence[str]) -> None:
@@ -71,15 +125,15 @@ def check_metrics(rows: pd.DataFrame, metrics: Sequence[str]) -> None:
 def _columns_of_tasks(frame: pd.DataFrame, algos: Sequence[str]) -> Iterator[tuple[str, str, pd.DataFrame]]:
     """(task, column key, its rows) for every task (sorted) and column, columns in the tables' order:
     by `algos`, then each algorithm's overrides numerically (so N=100 comes after N=20)."""
-    keyed = _with_keys(frame)
+    keyed = with_keys(frame)
     for task, of_task in keyed.groupby("task", sort=True):
-        for key in _ordered_keys(of_task, algos):
+        for key in ordered_keys(of_task, algos):
             yield task, key, of_task[of_task["key"] == key]
 
 
 def metrics_grid(
     rows: pd.DataFrame, algos: Sequence[str], metrics: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES
-) -> tuple[str, list[str], list[list[str]]]:
+) -> Grid:
     """(caption, header, body) of the training metrics logged with each cell's final evaluation
     (the mean over the last chunk of updates): mean ± std over seeds per (task, column)."""
     check_metrics(rows, metrics)
@@ -111,9 +165,7 @@ def _steps_label(step: int) -> str:
     return f"{step // 1000}k" if step % 1000 == 0 and step >= 1000 else str(step)
 
 
-def goal_grids(
-    rows: pd.DataFrame, algos: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES
-) -> list[tuple[str, list[str], list[list[str]]]]:
+def goal_grids(rows: pd.DataFrame, algos: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES) -> list[Grid]:
     """One (caption, header, body) per task: each evaluation goal's success at the final evaluation,
     the mean over seeds and each seed's value (seed order), a line per column: which goals a method solves."""
     final = rows[rows["final"].astype(bool) & rows["algo"].isin(algos)]
@@ -133,9 +185,7 @@ def goal_grids(
     ]
 
 
-def cost_grid(
-    rows: pd.DataFrame, algos: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES
-) -> tuple[str, list[str], list[list[str]]]:
+def cost_grid(rows: pd.DataFrame, algos: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES) -> Grid:
     """(caption, header, body): what a finished cell cost, from its final row's timings (harness/cell.py),
     mean over the cells of each (task, column): wall minutes, seconds in setup / training (compile included) /
     evaluation, and training updates/s."""
@@ -172,9 +222,7 @@ def _curve_cell(mean: pd.Series, std: pd.Series, count: pd.Series, step: int, fu
     return f"{mean[step]:.1f}{spread}" + (f" (n={count[step]})" if count[step] < full else "")
 
 
-def curve_grids(
-    rows: pd.DataFrame, algos: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES
-) -> list[tuple[str, list[str], list[list[str]]]]:
+def curve_grids(rows: pd.DataFrame, algos: Sequence[str], names: Mapping[str, str] = DISPLAY_NAMES) -> list[Grid]:
     """One (caption, header, body) per task: the score at every evaluation step, mean ± std over the seeds
     that reached that step (n=K where fewer than the column's seeds did; no std for one seed), a line per column."""
     shown = rows[rows["algo"].isin(algos)]
@@ -196,106 +244,79 @@ def curve_grids(
     ]
 
 
-def render_report(
-    dirs: Iterable[Path | str | RunSource],
-    fmt: str = "markdown",
-    preset: str = "main",
-    mode: str = "final",
-    rows_axis: str = "task",
-    reference: str | None = None,
-    plots_dir: Path | str | None = None,
-    stats: bool = True,
-    names: Mapping[str, str] = DISPLAY_NAMES,
-    columns: Sequence[str] | None = None,
-    reps: int = 2000,
-    metrics: Sequence[str] = (),
-    curves: bool = False,
-    costs: bool = False,
-    tasks: Sequence[str] | None = None,
-    goals: bool = False,
-    allow_mixed_data: bool = False,
-) -> str:
-    """The report of run dirs (`harness.results.run_source`: DIR or DIR:ALGO,ALGO): the preset's table
-    (+ published columns with `reference`: "paper" for the preset's own paper, or a registered paper's
-    name such as "ogbench"), and for markdown/latex the rliable statistics (stats=True); plots to `plots_dir`
-    (PNG and PDF) when given.
-
-    preset: the name of a registered paper's preset (`harness.paper`); NAME:ALGO for a sweep preset (the
-    columns are one algorithm's overrides); `columns` replaces the preset's algorithms and their order;
-    `names` maps algorithms to shown names (default: their `display_name`);
-    `metrics` adds a table of those logged training metrics at the final evaluation; `curves` a table per task
-    of the score at every evaluation step; `goals` a table per task of each evaluation goal's final success;
-    `costs` a table of what each cell cost (time per phase);
-    `tasks` keeps only those tasks' rows; `allow_mixed_data` pools cells of one task and column that were
-    trained on different data (refused by default; cells whose data were not recorded are never refused).
-    csv returns the table only. Raises HarnessError for no results, an unknown preset, format or mode."""
-    _check(fmt, FORMATS, "format")
-    _check(mode, MODES, "mode")
-    _check(rows_axis, AXES, "rows axis")
-    if reference not in (None, "paper"):
-        reference_source(preset, reference)  # an unknown paper fails before any result is read
+def render_report(dirs: Iterable[Path | str | RunSource], options: ReportOptions | None = None) -> str:
+    """The report of run dirs (`harness.results.run_source`: DIR or DIR:ALGO,ALGO) as `options` say
+    (default: `ReportOptions()`): the table of the preset's columns (`_table_algos`), with published columns
+    for `options.reference`, and for markdown/latex the rliable statistics and the extra tables asked for;
+    figures to `options.plots_dir` when given; provenance lines last. Raises HarnessError for no results, an
+    unknown preset, reference, task or algorithm."""
+    opts = options or ReportOptions()
+    if opts.reference not in (None, "paper"):
+        reference_source(opts.preset, opts.reference)  # an unknown paper fails before any result is read
     dirs = [run_source(d) for d in dirs]
     rows = load_results(dirs)
     if rows.empty:
         raise HarnessError(f"no results in {', '.join(map(str, dirs))}: no evaluation row written yet")
-    if tasks is not None:
-        rows = _only_tasks(rows, tasks)
-    check_metrics(rows, metrics)
-    failures, scores = load_failures(dirs), final_scores(rows, mode)
-    preset_name, chosen, algos = _preset_algos(preset, scores)
-    algos = list(columns) if columns is not None else algos
+    if opts.tasks is not None:
+        rows = _only_tasks(rows, opts.tasks)
+    check_metrics(rows, opts.metrics)
+    failures, scores = load_failures(dirs), final_scores(rows, opts.mode)
+    preset_name, chosen, algos = _table_algos(opts.preset, scores, opts.algos, opts.tasks)
     selected = scores[scores["algo"].isin(algos)]
     if selected.empty:
         raise HarnessError(
-            f"preset {preset!r} shows {', '.join(algos)} but the results hold "
+            f"preset {opts.preset!r} shows {', '.join(algos)} but the results hold "
             f"{', '.join(sorted(scores['algo'].unique()))}; choose another --preset"
         )
-    if not allow_mixed_data:
+    if not opts.allow_mixed_data:
         check_same_data(rows[rows["algo"].isin(algos)], data_by_cell(dirs))
-    cols_axis = "algo" if rows_axis == "task" else "task"
-    table = summary_table(selected, rows_axis, cols_axis, failures=failures, algos=algos)
-    caption = report_caption(selected, mode, int(table["n_expected"].max().max()))
-    if reference is not None:
-        table = add_reference(table, preset_name, reference)
-        caption += " " + reference_caption(preset_name, table, reference)
-    keys = _measured(_task_rows(table)["mean"].columns)
+    cols_axis = "algo" if opts.rows_axis == "task" else "task"
+    table = summary_table(selected, opts.rows_axis, cols_axis, failures=failures, algos=algos)
+    caption = report_caption(selected, opts.mode, int(table["n_expected"].max().max()))
+    if opts.reference is not None:
+        table = add_reference(table, preset_name, opts.reference)
+        caption += " " + reference_caption(preset_name, table, opts.reference)
+    keys = measured_keys(task_rows(table)["mean"].columns)
     clean = drop_failed(selected, failures)
-    want_stats = stats and fmt != "csv"
-    grids, intervals = _stats_grids(clean, keys, chosen.comparison, names, reps) if want_stats else ([], None)
-    if fmt != "csv":
-        grids += [metrics_grid(rows, algos, metrics, names)] if metrics else []
-        grids += curve_grids(rows, algos, names) if curves else []
-        grids += goal_grids(rows, algos, names) if goals else []
-        grids += [cost_grid(rows, algos, names)] if costs else []
-    written: list[Path] = []
-    if plots_dir is not None:
-        shown = rows[rows["algo"].isin(algos)]
-        written += plot_learning_curves(shown, plots_dir, names)
-        for m in metrics:
-            written += plot_learning_curves(
-                shown.dropna(subset=[f"metric/{m}"]), plots_dir, names, value=f"metric/{m}", filename=f"curve_{m}"
-            )
-        written += plot_per_task_bars(table, plots_dir, names)
-        written += plot_aggregate(intervals, plots_dir, names) if intervals is not None else []
-        if chosen.algos is None:
-            overrides = [parse_overrides(o) for o in clean["overrides"]]
-            swept = sorted({k for items in overrides for k, v in items.items() if _number(v) is not None})
-            written += [p for k in swept for p in plot_sweep(clean, algos[:1], k, plots_dir, names)]
-    if fmt == "csv":
+    names, want_stats = opts.names, opts.stats and opts.fmt != "csv"
+    grids, intervals = stats_grids(clean, keys, chosen.comparison, names, opts.reps) if want_stats else ([], None)
+    if opts.fmt != "csv":
+        grids += [metrics_grid(rows, algos, opts.metrics, names)] if opts.metrics else []
+        grids += curve_grids(rows, algos, names) if opts.curves else []
+        grids += goal_grids(rows, algos, names) if opts.goals else []
+        grids += [cost_grid(rows, algos, names)] if opts.costs else []
+    written = _plots(opts, chosen, rows[rows["algo"].isin(algos)], table, intervals, clean, algos)
+    if opts.fmt == "csv":
         return to_csv(table)
-    style, grid, render = (
-        (_MARKDOWN, _markdown_grid, to_markdown) if fmt == "markdown" else (_LATEX, _latex_grid, to_latex)
-    )
-    parts = [render(table, caption, names)]
-    parts += [
-        grid(
-            [style.escape(h) for h in header],
-            [[style.escape(c) for c in r] for r in body],
-            style.escape(cap),
-            [],
-        )
-        for cap, header, body in grids
-    ]
-    parts += [style.comment("Plots: " + ", ".join(map(str, written))) + "\n"] if written else []
-    parts += [style.comment(line) + "\n" for line in provenance(dirs)]
+    parts = [render_table(table, caption, opts.fmt, names), *(render_grid(g, opts.fmt) for g in grids)]
+    parts += [comment("Plots: " + ", ".join(map(str, written)), opts.fmt) + "\n"] if written else []
+    parts += [comment(line, opts.fmt) + "\n" for line in provenance(dirs)]
     return "\n".join(parts)
+
+
+def _plots(
+    opts: ReportOptions,
+    chosen: Preset,
+    shown: pd.DataFrame,
+    table: pd.DataFrame,
+    intervals: pd.DataFrame | None,
+    clean: pd.DataFrame,
+    algos: Sequence[str],
+) -> list[Path]:
+    """The report's figures in `opts.plots_dir` (none without one): learning curves (of the score and each of
+    `opts.metrics`), per-task bars, the aggregate intervals, and for a sweep preset score vs each swept value."""
+    if opts.plots_dir is None:
+        return []
+    plots_dir, names = opts.plots_dir, opts.names
+    written = plot_learning_curves(shown, plots_dir, names)
+    for m in opts.metrics:
+        written += plot_learning_curves(
+            shown.dropna(subset=[f"metric/{m}"]), plots_dir, names, value=f"metric/{m}", filename=f"curve_{m}"
+        )
+    written += plot_per_task_bars(table, plots_dir, names)
+    written += plot_aggregate(intervals, plots_dir, names) if intervals is not None else []
+    if chosen.algos is None:
+        overrides = [parse_overrides(o) for o in clean["overrides"]]
+        swept = sorted({k for items in overrides for k, v in items.items() if as_number(v) is not None})
+        written += [p for k in swept for p in plot_sweep(clean, algos[:1], k, plots_dir, names)]
+    return written

@@ -16,13 +16,13 @@ from harness.errors import HarnessError
 from harness.report.columns import (
     DISPLAY_NAMES,
     PUBLISHED,
-    _number,
-    _ordered_keys,
-    _with_keys,
+    as_number,
     display_label,
+    ordered_keys,
     parse_overrides,
+    with_keys,
 )
-from harness.report.scores import _task_rows
+from harness.report.scores import task_rows
 
 SCORE_AXIS = (-2.0, 102.0)  # the score's range, with room to see a line where every run scores 0 or 100
 
@@ -58,9 +58,9 @@ def plot_learning_curves(
     one line per column: mean over seeds and a t-based 95% CI band (none where a step has one seed), from
     every row (a failed seed's evaluations until it failed included); a score band is clipped to
     [0, 100]. Writes FILENAME.png and .pdf."""
-    keyed = _with_keys(rows)
+    keyed = with_keys(rows)
     tasks = sorted(keyed["task"].unique())
-    colors = {k: f"C{i % 10}" for i, k in enumerate(_ordered_keys(keyed, None))}
+    colors = {k: f"C{i % 10}" for i, k in enumerate(ordered_keys(keyed, None))}
     fig, axes = _grid(len(tasks))
     for ax, task in zip(axes, tasks):
         for key, curve in keyed[keyed["task"] == task].groupby("key"):
@@ -106,7 +106,7 @@ def plot_per_task_bars(
 ) -> list[Path]:
     """Grouped bars of a summary table: per task, mean ± std per column (published columns hatched).
     Writes per_task.png and .pdf."""
-    table = _task_rows(table)
+    table = task_rows(table)
     means, stds = table["mean"].astype(float), table["std"].astype(float).fillna(0.0)
     width = 0.8 / len(means.columns)
     x = np.arange(len(means.index))
@@ -139,7 +139,7 @@ def plot_sweep(
     sets HIQL and RD-HRL side by side): one line per (algorithm, task), mean ± std over seeds. Writes
     sweep_<algo>[-<algo>...]_<key>.png and .pdf."""
     mine = scores[scores["algo"].isin(algos)]
-    values = [_number(parse_overrides(o).get(key, "")) for o in mine["overrides"]]
+    values = [as_number(parse_overrides(o).get(key, "")) for o in mine["overrides"]]
     mine = mine.assign(value=values).dropna(subset=["value"])
     if mine.empty:
         raise HarnessError(f"no {' or '.join(algos)} result has a numeric value for override {key!r}")

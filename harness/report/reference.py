@@ -15,12 +15,12 @@ from harness.report.columns import (
     DISPLAY_NAMES,
     PUBLISHED,
     STATS,
-    _measured,
-    _number,
-    _split_key,
+    as_number,
+    measured_keys,
     parse_overrides,
+    split_key,
 )
-from harness.report.scores import _task_rows, _transpose
+from harness.report.scores import task_rows, transpose_table
 
 
 def _paper_task(task: str, paper_tasks: Iterable[str]) -> str | None:
@@ -33,14 +33,14 @@ def _paper_task(task: str, paper_tasks: Iterable[str]) -> str | None:
 def _paper_column(key: str, paper: Paper) -> str | None:
     """The paper's column for one of ours: the algorithm's display name, or "P = 60" for algo[field=60] when
     the paper calls that config field P (`Paper.sweep_parameters`)."""
-    algo, overrides = _split_key(key)
+    algo, overrides = split_key(key)
     if not overrides:
         return DISPLAY_NAMES.get(algo)
     items = parse_overrides(overrides)
     if len(items) != 1:
         return None
     ((name, value),) = items.items()
-    parameter, number = paper.sweep_parameters.get((algo, name)), _number(value)
+    parameter, number = paper.sweep_parameters.get((algo, name)), as_number(value)
     return None if parameter is None or number is None else f"{parameter} = {number:g}"
 
 
@@ -79,10 +79,10 @@ def add_reference(table: pd.DataFrame, preset: str, reference: str = "paper") ->
     have n = n_expected = NaN (never marked) and are not part of bolding.
     """
     if table.index.name == "algo":
-        return _transpose(add_reference(_transpose(table), preset, reference))
+        return transpose_table(add_reference(transpose_table(table), preset, reference))
     paper, tables = reference_source(preset, reference)
     added: dict[tuple[str, str], pd.Series] = {}
-    for key in _measured(table["mean"].columns):
+    for key in measured_keys(table["mean"].columns):
         found = _published(key, paper, tables, table.index)
         if not found:
             continue
@@ -102,7 +102,7 @@ def add_reference(table: pd.DataFrame, preset: str, reference: str = "paper") ->
 def reference_caption(preset: str, table: pd.DataFrame, reference: str = "paper") -> str:
     """The caption sentence for the published columns `add_reference` added (or did not)."""
     paper, tables = reference_source(preset, reference)
-    if not any(k.endswith(PUBLISHED) for k in _task_rows(table)["mean"].columns):
+    if not any(k.endswith(PUBLISHED) for k in task_rows(table)["mean"].columns):
         return f"The {paper.title} reports none of these tasks for these columns, so no published column is shown."
     numbered = ", ".join(t.replace("table", "Table ") for t in tables if re.fullmatch(r"table\d+", t))
     return (

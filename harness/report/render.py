@@ -1,4 +1,5 @@
-"""A summary table as Markdown, LaTeX (booktabs) or CSV, with bold cells and † footnotes; the caption."""
+"""A summary table as Markdown, LaTeX (booktabs) or CSV, with bold cells and † footnotes; plain tables
+(statistics, metrics, curves, goals, costs) and comment lines in the same formats; the caption."""
 
 from __future__ import annotations
 
@@ -8,7 +9,9 @@ from dataclasses import dataclass
 import pandas as pd
 
 from harness.report.columns import DISPLAY_NAMES, MODES, display_label
-from harness.report.scores import _bold_cells
+from harness.report.scores import bold_cells
+
+Grid = tuple[str, list[str], list[list[str]]]  # caption, header, body of a plain table (no bold, no notes)
 
 
 def _latex_escape(text: str) -> str:
@@ -89,7 +92,7 @@ def _table_cells(
     table: pd.DataFrame, style: _Style, names: Mapping[str, str], decimals: int
 ) -> tuple[list[str], list[list[str]], list[str]]:
     """Header, body and footnotes of a summary table as `style` text."""
-    bold, notes = _bold_cells(table), {}
+    bold, notes = bold_cells(table), {}
     row_axis, col_axis = table.index.name, table.columns.names[1]
     cols = list(table["mean"].columns)
     header = [row_axis, *(style.escape(_axis_label(col_axis, c, names)) for c in cols)]
@@ -160,10 +163,29 @@ def to_latex(table: pd.DataFrame, caption: str, names: Mapping[str, str] = DISPL
     return _latex_grid(header, body, _latex_escape(caption), footnotes)
 
 
+def render_table(table: pd.DataFrame, caption: str, fmt: str, names: Mapping[str, str] = DISPLAY_NAMES) -> str:
+    """A summary table in `fmt` ("markdown" or "latex"): `to_markdown` or `to_latex`."""
+    return (to_markdown if fmt == "markdown" else to_latex)(table, caption, names)
+
+
+def render_grid(grid: Grid, fmt: str) -> str:
+    """A plain table (caption, header, body) in `fmt` ("markdown" or "latex"), every text escaped."""
+    caption, header, body = grid
+    style, draw = (_MARKDOWN, _markdown_grid) if fmt == "markdown" else (_LATEX, _latex_grid)
+    return draw(
+        [style.escape(h) for h in header], [[style.escape(c) for c in r] for r in body], style.escape(caption), []
+    )
+
+
+def comment(text: str, fmt: str) -> str:
+    """A line for the reader, not a table: as is in Markdown, a "% " comment in LaTeX."""
+    return (_MARKDOWN if fmt == "markdown" else _LATEX).comment(text)
+
+
 def to_csv(table: pd.DataFrame) -> str:
     """One line per (row, column) cell with every stat and its bold flag (unrounded; raw names)."""
     cells = table.stack(level=1, future_stack=True).astype({"n": "Int64", "n_expected": "Int64"})
-    cells["bold"] = _bold_cells(table).stack(future_stack=True)
+    cells["bold"] = bold_cells(table).stack(future_stack=True)
     return cells.reset_index().to_csv(index=False)
 
 

@@ -8,7 +8,7 @@ from typing import Any
 import pandas as pd
 
 from harness.errors import HarnessError
-from harness.report.columns import AXES, CELL, MODES, STATS, _check, _measured, _ordered_keys, _with_keys
+from harness.report.columns import AXES, CELL, MODES, STATS, check_choice, measured_keys, ordered_keys, with_keys
 
 BOLD_FRACTION = 0.97
 
@@ -23,7 +23,7 @@ def final_scores(rows: pd.DataFrame, mode: str = "final") -> pd.DataFrame:
     `finished` says whether the cell has a final row. Columns: task, algo, overrides, seed, score, step,
     finished, suite, profile, run_dir.
     """
-    _check(mode, MODES, "mode")
+    check_choice(mode, MODES, "mode")
     rows = rows.assign(final=rows["final"].astype(bool))
     rows = rows.assign(finished=rows.groupby(CELL)["final"].transform("any").astype(bool))
     by, ascending = (["score", "step"], [True, False]) if mode == "best" else (["final", "step"], [True, True])
@@ -82,8 +82,8 @@ def summary_table(
     used = _anti_join(scores, failed)
     if algos is not None:
         used, failed = used[used["algo"].isin(algos)], failed[failed["algo"].isin(algos)]
-    used, failed = _with_keys(used), _with_keys(failed)
-    keys = _ordered_keys(pd.concat([used, failed]), algos)
+    used, failed = with_keys(used), with_keys(failed)
+    keys = ordered_keys(pd.concat([used, failed]), algos)
     if not keys:
         raise HarnessError("no scores to tabulate: none of the results belongs to the selected algorithms")
     tasks = sorted(set(used["task"]) | set(failed["task"]))
@@ -104,10 +104,10 @@ def summary_table(
     cells["n_expected"] = expected
     wide = cells.unstack("algo").reindex(columns=pd.MultiIndex.from_product([STATS, keys], names=["stat", "algo"]))
     wide.index.name = "task"
-    return _transpose(wide) if rows_axis == "algo" else wide
+    return transpose_table(wide) if rows_axis == "algo" else wide
 
 
-def _transpose(table: pd.DataFrame) -> pd.DataFrame:
+def transpose_table(table: pd.DataFrame) -> pd.DataFrame:
     """Swap the row axis and the column axis of a summary table (stats stay the top column level)."""
     stat_name, col_name = table.columns.names
     stats, cols = table.columns.get_level_values(0).unique(), table.columns.get_level_values(1).unique()
@@ -129,12 +129,13 @@ def bold_mask(means: pd.DataFrame) -> pd.DataFrame:
     return means.ge(threshold, axis=0) & means.notna()
 
 
-def _task_rows(table: pd.DataFrame) -> pd.DataFrame:
-    return table if table.index.name == "task" else _transpose(table)
+def task_rows(table: pd.DataFrame) -> pd.DataFrame:
+    """A summary table with tasks as its rows (transposed if its rows are the algorithms)."""
+    return table if table.index.name == "task" else transpose_table(table)
 
 
-def _bold_cells(table: pd.DataFrame) -> pd.DataFrame:
+def bold_cells(table: pd.DataFrame) -> pd.DataFrame:
     """`bold_mask` per task over the measured columns of a summary table (published ones never bold)."""
-    means = _task_rows(table)["mean"].astype(float)
-    mask = bold_mask(means[_measured(means.columns)]).reindex(columns=means.columns, fill_value=False)
+    means = task_rows(table)["mean"].astype(float)
+    mask = bold_mask(means[measured_keys(means.columns)]).reindex(columns=means.columns, fill_value=False)
     return mask if table.index.name == "task" else mask.T

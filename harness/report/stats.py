@@ -13,7 +13,8 @@ from rliable import library as rly
 from rliable import metrics
 
 from harness.errors import HarnessError
-from harness.report.columns import _ordered_keys, _with_keys, display_label
+from harness.report.columns import display_label, ordered_keys, with_keys
+from harness.report.render import Grid
 
 
 @contextmanager
@@ -38,7 +39,7 @@ def score_matrices(scores: pd.DataFrame, keys: Sequence[str]) -> tuple[dict[str,
     rliable needs the same number of runs on every task of an algorithm: a key with unequal seed counts
     uses its smallest per-task count, taking the lowest seed ids on each task.
     """
-    keyed = _with_keys(scores)
+    keyed = with_keys(scores)
     tasks = _common_tasks(keyed, keys)
     if not tasks:
         raise HarnessError(f"no task has scores for every one of {', '.join(keys) or '(no columns)'}")
@@ -93,7 +94,7 @@ def probability_of_improvement(
     averaged over the tasks all compared columns have; 95% stratified-bootstrap CIs. One line per baseline.
     Default baselines: every other column of `scores`."""
     if baselines is None:
-        baselines = [k for k in _ordered_keys(scores, None) if k != algo_x]
+        baselines = [k for k in ordered_keys(scores, None) if k != algo_x]
     matrices, tasks = score_matrices(scores, [algo_x, *baselines])
     pairs = {b: [matrices[algo_x], matrices[b]] for b in baselines}
     with _seeded(seed):
@@ -141,7 +142,7 @@ def paired_comparison(scores: pd.DataFrame, a: str, b: str) -> pd.DataFrame:
     p-value of a paired t-test (scipy.stats.ttest_rel); with more than one task, a last line (task `POOLED`)
     tests every (task, seed) pair together. Fewer than 2 pairs: CI and p are NaN; identical differences:
     the CI is that difference and p is NaN."""
-    keyed = _with_keys(scores).set_index(["task", "seed"])
+    keyed = with_keys(scores).set_index(["task", "seed"])
     pairs = pd.concat(
         {"a": keyed.loc[keyed["key"] == a, "score"], "b": keyed.loc[keyed["key"] == b, "score"]},
         axis=1,
@@ -160,9 +161,6 @@ def _interval(estimate: float, low: float, high: float, decimals: int) -> str:
     if np.isnan(low):
         return f"{estimate:.{decimals}f}"
     return f"{estimate:.{decimals}f} [{low:.{decimals}f}, {high:.{decimals}f}]"
-
-
-Grid = tuple[str, list[str], list[list[str]]]  # caption, header, body of a plain statistics table
 
 
 def _aggregate_grid(intervals: pd.DataFrame, names: Mapping[str, str], reps: int) -> Grid:
@@ -213,7 +211,7 @@ def _paired_grid(paired: pd.DataFrame, names: Mapping[str, str]) -> Grid:
     return caption, ["task", "pairs", "mean difference (95% CI)", "p"], body
 
 
-def _stats_grids(
+def stats_grids(
     clean: pd.DataFrame,
     keys: list[str],
     comparison: tuple[str, str] | None,
@@ -224,7 +222,7 @@ def _stats_grids(
 
     Aggregate IQM/mean for every column; with the preset's (x, y) comparison present, P(x > each other
     column) and the paired x - y differences too."""
-    if not _common_tasks(_with_keys(clean), keys):
+    if not _common_tasks(with_keys(clean), keys):
         return [], None
     intervals = aggregate_intervals(clean, keys, reps=reps)
     grids = [_aggregate_grid(intervals, names, reps)]
