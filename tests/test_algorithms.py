@@ -13,7 +13,7 @@ from harness.evaluate import Evaluator
 from harness.plugin import Spec
 from harness.registry import algorithms, get_algorithm
 from harness.train import Diverged, Trainer, init_state, make_policy
-from tests.fixed_goals import FixedGoals
+from tests.fixed_goals import FixedGoals, RandomActions
 
 BASELINES = ["gcbc", "gciql", "hiql", "hgcbc"]
 LEARNING_STEPS = 3000
@@ -34,13 +34,22 @@ def _learning_config(algo):  # noqa: ANN001, ANN202
     )
 
 
+# slow (7-35 s each on 2 busy cores); by default only the mechanics: each baseline trains (the seed tests below),
+# fused = single, vmap = alone, test_target_value.py, the smoke grid, test_plugin_contract.py. No default test
+# checks that success rises or the loss falls.
+@pytest.mark.slow
 @pytest.mark.parametrize("name", BASELINES + (["torch-gcbc"] if "torch-gcbc" in algorithms() else []))
 def test_baseline_learns_a_generated_task(name: str, medium_navigate) -> None:  # noqa: ANN001
+    """3000 smoke updates on generated medium-maze data beat, on the same 12 real-env episodes, both the
+    untrained policy and a random-action control by 25 points (3 episodes; measured: random actions 0 %,
+    untrained 0-33 %, trained 33-100 %)."""
     algo = get_algorithm(name)
     config = _learning_config(algo)
     tables = device_tables(medium_navigate)
     state, key = init_state(algo, Spec(medium_navigate.obs_dim, 2), config, seed=0)
     evaluate = Evaluator(NEAR_GOALS, "pointmaze-medium-navigate", episodes_per_task=4, cell_seed=0)
+    random = evaluate(RandomActions(2)).score
+    evaluate.count = 0  # the same episodes for each policy
     before = evaluate(make_policy(algo, state)).score
     trainer = Trainer(algo, config, tables, chunk=LEARNING_STEPS // 10 if algo.jax else 1)
     losses = []
@@ -49,6 +58,8 @@ def test_baseline_learns_a_generated_task(name: str, medium_navigate) -> None:  
         losses.append(_imitation_loss(metrics))
     evaluate.count = 0  # same episodes as before training
     after = evaluate(make_policy(algo, state)).score
+    print(f"{name}: untrained {before:.0f}%, random actions {random:.0f}%, trained {after:.0f}%")
+    assert after >= random + 25.0, f"{name}: trained {after:.0f}% vs random actions {random:.0f}%"
     assert after >= before + 25.0, f"{name}: success {before:.0f}% -> {after:.0f}%"
     assert np.mean(losses[-3:]) < losses[0], f"{name}: actor loss did not go down: {losses}"
 
@@ -104,5 +115,6 @@ def test_diverging_config_reports_step_and_metric(medium_navigate) -> None:  # n
     trainer = Trainer(algo, config, device_tables(medium_navigate), chunk=50)
     with pytest.raises(Diverged) as err:
         trainer.run(*init_state(algo, Spec(2, 2), config, 0), 0, 200)
-    assert 1 <= err.value.step <= 200 and "loss" in err.value.metric or "mse" in err.value.metric
+    assert 1 <= err.value.step <= 200, err.value.step  # within the 200 updates run, whichever metric it names
+    assert err.value.metric in ("actor_loss", "bc_mse"), err.value.metric  # GCBC's metrics
     assert f"at step {err.value.step}" in str(err.value)

@@ -6,8 +6,10 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
+import jax
 import numpy as np
 import pytest
+from flax.traverse_util import flatten_dict
 
 from harness.data.dataset import file_digest, fingerprint
 from harness.data.loaders import load_ogbench_npz
@@ -43,6 +45,19 @@ def offline(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, expert: Path) -> Pa
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
     monkeypatch.setenv("HARNESS_ANT_EXPERT", str(expert))
     return tmp_path
+
+
+@pytest.fixture(scope="module")
+def generated_home(tmp_path_factory: pytest.TempPathFactory, expert: Path) -> Path:
+    """A fresh $HARNESS_HOME (no D4RL files) in which antmaze-medium-stitch's smoke data was generated, once
+    for the module's tests that read it (generation is most of their cost)."""
+    root = tmp_path_factory.mktemp("generated")
+    with pytest.MonkeyPatch.context() as env:
+        env.setenv("HARNESS_HOME", str(root / "home"))
+        env.setenv("MINARI_DATASETS_PATH", str(root / "minari"))
+        env.setenv("HARNESS_ANT_EXPERT", str(expert))
+        A.SUITE.dataset("antmaze-medium-stitch", "smoke")
+    return root / "home"
 
 
 def _displacement(expert: ant_expert.ExpertPolicy, direction: np.ndarray, steps: int = 100) -> np.ndarray:
@@ -91,7 +106,10 @@ def test_generation_is_deterministic_and_worker_independent(offline: Path) -> No
     np.testing.assert_allclose(a["observations"][:, :15], a["qpos"], atol=1e-6)  # OGBench's layout: qpos, qvel
 
 
-def test_generated_dataset_round_trips_through_the_ogbench_loader(offline: Path, expert: Path) -> None:
+def test_generated_dataset_round_trips_through_the_ogbench_loader(
+    offline: Path, expert: Path, generated_home: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("HARNESS_HOME", str(generated_home))  # the module's generation, made in a fresh home
     data = A.SUITE.dataset("antmaze-medium-stitch", "smoke")
     assert data.meta["inputs"] == {expert.name: file_digest(expert)}  # the expert it walks with: in the manifest
     assert fingerprint(data)["inputs"] == data.meta["inputs"]
@@ -201,7 +219,11 @@ def test_sac_trains_a_few_fused_steps() -> None:
     cfg = ant_expert.SACConfig(train_steps=96, seed_steps=32, num_envs=4, final_eval_episodes=2)
     params, figures = ant_expert.train(cfg, seed=0, log=lambda _: None)
     assert figures["updates"] == (96 - 32) + 4 and figures["evaluations"][-1]["episodes"] == 2
-    assert all(np.isfinite(np.asarray(v)).all() for v in params["Dense_0"].values())
+    trained = flatten_dict(params, sep="/")
+    start = flatten_dict(jax.device_get(ant_expert.init_state(0, cfg).params["actor"]), sep="/")  # train's start
+    assert trained.keys() == start.keys() and all(np.isfinite(np.asarray(v)).all() for v in trained.values())
+    moved = {k: float(np.abs(np.asarray(trained[k]) - np.asarray(v)).max()) for k, v in start.items()}
+    assert all(m > 1e-4 for m in moved.values()), moved  # 68 Adam updates at lr 1e-4 move every actor weight
 
 
 def test_retrain_ships_the_best_screened_snapshot(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -227,7 +249,34 @@ def test_retrain_ships_the_best_screened_snapshot(tmp_path: Path, monkeypatch: p
     assert (tmp_path / "ant.npz").is_file() and not (tmp_path / "ant-rejected.npz").exists()
 
 
-@pytest.mark.slow  # ~1.5 min on 2 cores: generation, a cell, 5 ant episodes of 1000 steps
+def test_generated_antmaze_cell_end_to_end(
+    offline: Path, expert: Path, generated_home: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The default suite's antmaze cell: generated smoke data (the expert in its fingerprint), 200 GCBC updates,
+    one evaluation (an episode on each of the task's evaluation goals, the real ant) written as the cell's row,
+    checkpoint and done marker. In process, the body of a grid's Ray task (`run_group`), without Ray's start-up;
+    `harness run` itself on antmaze: test_generated_antmaze_smoke_cell (slow)."""
+    from harness.cell import Budget, prepare, resolve_config, run_group
+    from harness.registry import get_algorithm
+    from harness.results import Cell, ResultsStore, load_results
+
+    monkeypatch.setenv("HARNESS_HOME", str(generated_home))  # the module's generation, made in a fresh home
+    cell = Cell("antmaze", "antmaze-medium-stitch", "gcbc", 0, "smoke")
+    data = A.SUITE.dataset(cell.task, "smoke")
+    assert fingerprint(data)["inputs"] == {expert.name: file_digest(expert)}
+    store = ResultsStore(offline / "run")
+    budget = Budget(train_steps=200, eval_every=200, eval_episodes=1, chunk=100)
+    run_group([cell], store, data, prepare(get_algorithm(cell.algo), data, resolve_config(cell)), budget)
+    assert store.is_done(cell), (store.root / "logs" / f"{cell.cell_id}.log").read_text()[-2000:]
+    assert store.checkpoint_steps(cell.cell_id) == [200]
+    (row,) = load_results([store.root]).to_dict("records")
+    assert (row["step"], row["final"], row["suite"], row["task"]) == (200, True, "antmaze", cell.task)
+    assert {k for k in row if k.startswith("task/")} == {f"task/{t.name}" for t in A.SUITE.eval_tasks(cell.task)}
+    metrics = {k: v for k, v in row.items() if k.startswith("metric/")}
+    assert metrics and all(np.isfinite(v) for v in metrics.values()) and 0.0 <= row["score"] <= 100.0
+
+
+@pytest.mark.slow  # ~1.5 min on 2 cores: generation, Ray, a cell, 5 ant episodes of 1000 steps
 def test_generated_antmaze_smoke_cell(offline: Path, expert: Path) -> None:
     proc = harness(
         "run",

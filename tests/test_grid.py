@@ -114,17 +114,28 @@ def test_resume_with_a_changed_budget_is_refused(smoke_grid: Path) -> None:
     assert proc.returncode == 2 and len(lines) == 1 and "was started with another config or budget" in lines[0]
 
 
+def comparable_rows(out: Path) -> dict[str, dict]:
+    """Each row of a run dir (by its path under rows/) without what depends on when and where it ran."""
+    volatile = lambda k: k in ("wall_time_s", "node") or k.startswith("time/")  # noqa: E731
+    return {k: {f: v for f, v in json.loads(b).items() if not volatile(f)} for k, b in rows_of(out).items()}
+
+
 def test_same_cells_twice_give_same_scores(smoke_grid: Path, tmp_path: Path) -> None:
-    """Half of the grid's cells (one task, both algorithms, both seeds) run again in a new grid."""
+    """Half of the grid's cells (one task, both algorithms, both seeds) run again in a new grid: the same
+    rows, every field but the times and the node (scores, per-task scores, training metrics)."""
     out = tmp_path / "again"
     task = TASKS.split(",")[1]
     proc = harness("run", "--tasks", task, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    key = ["cell_id", "step"]
-    first = load_results([smoke_grid])
-    a = first[first["task"] == task].sort_values(key)[key + ["score"]].reset_index(drop=True)
-    b = load_results([out]).sort_values(key)[key + ["score"]].reset_index(drop=True)
-    assert len(b) == 2 * 2 * 2 and a.equals(b)
+    again = comparable_rows(out)
+    first = {k: v for k, v in comparable_rows(smoke_grid).items() if v["task"] == task}
+    assert len(again) == 2 * 2 * 2 and again.keys() == first.keys()
+    for k in again:
+        assert again[k] == first[k], k
+    # the rows compared are not constant: every row has training metrics, and no two rows share them
+    # (smoke scores are mostly 0 in both runs, so the scores alone would prove little)
+    metrics = [tuple(sorted((f, v) for f, v in row.items() if f.startswith("metric/"))) for row in again.values()]
+    assert all(metrics) and len(set(metrics)) == len(metrics), metrics
 
 
 def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: Path) -> None:
@@ -173,7 +184,9 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
     )
     assert resumed.returncode == 0, resumed.stderr[-2000:]
     after = rows_of(out)
-    finished = {k: v for k, v in before.items() if any(k.startswith(d[:-5]) for d in done_before)}
+    done_cells = {d.removesuffix(".json") for d in done_before}
+    finished = {k: v for k, v in before.items() if Path(k).parent.name in done_cells}  # rows/<cell_id>/<step>.json
+    assert len(finished) == 2 * len(done_cells), sorted(before)  # both evaluations of every finished cell
     assert all(after[k] == v for k, v in finished.items())  # byte-identical
     assert len(after) == 4 * 2 and len(load_results([out])) == 8  # all cells complete, no duplicates
 

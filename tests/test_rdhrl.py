@@ -18,7 +18,7 @@ from harness.errors import HarnessError
 from harness.plugin import Spec
 from harness.registry import get_algorithm
 from harness.train import Trainer, init_state
-from tests.fixed_goals import FixedGoals
+from tests.fixed_goals import FixedGoals, RandomActions
 
 VARIANTS = ("rdhrl", "rdhrl-tre", "rdhrl-hp", "rdhrl-te", "rdhrl-cu", "rdhrl-ti", "rdhgcbc")
 
@@ -562,11 +562,14 @@ LEARN_STEPS = 2000
 LEARN_OVERRIDES = {"waysteps": 10, "n_clusters": 20}  # smoke nets; the maze is small, so are H and N
 
 
+# slow (17-19 s each on 2 busy cores); by default: test_trains_under_the_trainer (every variant trains, seeded) and
+# the hand-built sampling / acting tests above; no default test checks that RD-HRL's success rises.
+@pytest.mark.slow
 @pytest.mark.parametrize("data, margin", [("medium_navigate", 20.0), ("medium_stitch", 10.0)])
 def test_rdhrl_learns_pointmaze(data: str, margin: float, request: pytest.FixtureRequest) -> None:
     """A short RD-HRL run on generated medium-maze data (navigate, and stitch: 50-step episodes that
-    must be stitched) beats the untrained policy on the real env (measured here: 0 -> 55 % and
-    0 -> 20 %)."""
+    must be stitched) beats the untrained policy and a random-action control on the same real-env
+    episodes (measured here: 0 -> 55-60 % and 0 -> 20-60 %; random actions 0 %)."""
     from harness.evaluate import Evaluator
     from harness.train import make_policy
 
@@ -576,11 +579,14 @@ def test_rdhrl_learns_pointmaze(data: str, margin: float, request: pytest.Fixtur
     prep = algo.prepare(ds, cfg)
     state, key = init_state(algo, Spec(ds.obs_dim, ds.action_dim, prep.info), cfg, 0)
     evaluate = Evaluator(MID_GOALS, "pointmaze-medium-navigate", episodes_per_task=4, cell_seed=0)
+    random = evaluate(RandomActions(ds.action_dim)).score
+    evaluate.count = 0  # the same episodes for each policy
     before = evaluate(make_policy(algo, state)).score
     trainer = Trainer(algo, cfg, device_tables(ds, dict(prep.tables)), chunk=LEARN_STEPS // 4)
     state, key, metrics = trainer.run(state, key, 0, LEARN_STEPS)
     evaluate.count = 0  # the same episodes as before training
     after = evaluate(make_policy(algo, state)).score
-    print(f"rdhrl on {data} (mid-range goals): {before:.0f}% -> {after:.0f}% after {LEARN_STEPS} steps")
+    print(f"rdhrl on {data}: {before:.0f}% -> {after:.0f}% after {LEARN_STEPS} steps; random actions {random:.0f}%")
+    assert after >= random + margin, f"trained {after:.0f}% vs random actions {random:.0f}%"
     assert after >= before + margin, f"success {before:.0f}% -> {after:.0f}%"
     assert metrics["ti_beats_stay"] > 0.5  # g^TI is nearer the true target s_z than "stay at s" mostly

@@ -117,19 +117,76 @@ def test_common_step_is_the_latest_every_seed_reached() -> None:
     assert common_step([{100, 200}]) == 200
 
 
+class Recording:
+    """A policy that keeps what it saw and did: every step's observations, actions and g^TI (rows in order)."""
+
+    def __init__(self, policy) -> None:  # noqa: ANN001
+        self.policy, self.seeds = policy, policy.seeds
+        self.obs: list[np.ndarray] = []
+        self.actions: list[np.ndarray] = []
+        self.g_ti: list[np.ndarray] = []
+
+    @property
+    def targets(self) -> dict[str, np.ndarray]:
+        return self.policy.targets
+
+    def reset(self, obs: np.ndarray, goals: np.ndarray) -> None:
+        self.policy.reset(obs, goals)
+
+    def __call__(self, obs: np.ndarray, goals: np.ndarray, key: jax.Array) -> np.ndarray:
+        actions = self.policy(obs, goals, key)
+        self.obs.append(np.array(obs))
+        self.actions.append(np.array(actions))
+        self.g_ti.append(np.array(self.policy.targets["g^TI"]))
+        return actions
+
+    def steps(self, rows: slice = slice(None)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return tuple(np.stack(x)[:, rows] for x in (self.obs, self.actions, self.g_ti))
+
+
+class ShortEpisodes:
+    """The suite's evaluation tasks and envs, episodes cut to `max_steps` (what is compared is every step)."""
+
+    def __init__(self, suite, max_steps: int) -> None:  # noqa: ANN001
+        self.suite, self.max_steps = suite, max_steps
+
+    def eval_tasks(self, task: str) -> tuple:
+        return self.suite.eval_tasks(task)
+
+    def make_env(self, task: str):  # noqa: ANN201
+        env = self.suite.make_env(task)
+        env.max_episode_steps = self.max_steps
+        return env
+
+    def score(self, progress: np.ndarray) -> float:
+        return self.suite.score(progress)
+
+
 def test_group_policy_acts_as_each_seed_alone(medium_navigate) -> None:  # noqa: ANN001
+    """Seed by seed, a group's policy in the lockstep evaluator sees the observations, chooses the g^TI and
+    takes the actions that seed's policy does alone (same episodes, same keys), and the seeds act apart."""
     algo = get_algorithm("rdhrl")  # act_init / act_step: per-episode memory and intermediate targets
     config = algo.config("smoke")
     prep = prepare(algo, medium_navigate, config)
     spec = Spec(medium_navigate.obs_dim, medium_navigate.action_dim, prep.info)
     trainer = Trainer(algo, config, device_tables(medium_navigate, dict(prep.tables)), chunk=20, vmap_seeds=True)
     state, _, _ = trainer.run(*init_state(algo, spec, config, [3, 4]), 0, 20)
-    suite = get_suite("pointmaze")
-    both = Evaluator(suite, TASK, 1, [3, 4]).evaluate(make_policy(algo, state, 2), [3, 4])
+    suite = ShortEpisodes(get_suite("pointmaze"), 100)
+    group = Recording(make_policy(algo, state, 2))
+    both = Evaluator(suite, TASK, 1, [3, 4]).evaluate(group, [3, 4])
+    episodes = len(group.obs[0]) // 2  # rows: seed 3's episodes, then seed 4's
+    actions = {}
     for i, seed in enumerate((3, 4)):
         one = jax.tree.map(lambda x, i=i: x[i], state)
-        alone = Evaluator(suite, TASK, 1, seed)(make_policy(algo, one))
-        assert alone.per_task == both[i].per_task and alone.env_steps == both[i].env_steps
+        alone = Recording(make_policy(algo, one))
+        result = Evaluator(suite, TASK, 1, seed)(alone)
+        assert result.per_task == both[i].per_task and result.env_steps == both[i].env_steps
+        mine = group.steps(slice(i * episodes, (i + 1) * episodes))
+        for name, g, a in zip(("observations", "actions", "g^TI"), mine, alone.steps()):
+            assert g.shape == a.shape == (100, episodes, *g.shape[2:]), name
+            np.testing.assert_allclose(g, a, rtol=1e-4, atol=1e-4, err_msg=f"{name}, seed {seed}")
+        actions[seed] = mine[1]
+    assert np.abs(actions[3] - actions[4]).max() > 0.1  # the seeds' policies differ, so a swap would show
 
 
 def test_seed_group_size_per_device() -> None:

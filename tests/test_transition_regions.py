@@ -163,10 +163,39 @@ def test_region_index_csr() -> None:
     assert index.region_entry_ptr.tolist() == [0, 0, 4, 6, 6, 6]
     assert index.region_entry_idx.tolist() == [1, 5, 7, 8, 3, 11]
     assert index.entries(1).tolist() == [1, 5, 7, 8] and index.entries(2).tolist() == [3, 11]
-    ptr, idx = index.region_entry_ptr, index.region_entry_idx
-    for u in (0.0, 0.3, 0.6, 0.999):
-        sampled = idx[ptr[1] + int(np.floor(u * (ptr[2] - ptr[1])))]
-        assert sampled in (1, 5, 7, 8)
+
+
+def test_te_sampler_draws_uniform_entries_through_the_csr_index() -> None:
+    """RD-HRL's real TE sampler (`te_batch`, cross-trajectory s_{t2}) on the skeleton toy's index: s_{t2} is an
+    entry of the region t2' enters, each of that region's entries about equally often (the first and last too)."""
+    import jax
+
+    from algorithms import rdhrl
+    from harness.data.dataset import GoalDataset
+    from harness.data.samplers import device_tables
+    from harness.registry import get_algorithm
+
+    skeleton = extract_skeletons(SKEL_LABELS, SKEL_MASK, SKEL_ENDS)
+    index = build_region_index(SKEL_LABELS, skeleton, 5)
+    obs = np.stack([np.arange(13, dtype=np.float32), np.zeros(13, np.float32)], axis=1)
+    tables = device_tables(
+        GoalDataset(obs, np.zeros((13, 2), np.float32), obs + 0.5, SKEL_ENDS),
+        {
+            "labels": SKEL_LABELS.astype(np.int32),
+            "next_entry_index": skeleton.next_entry_index,
+            "te_start_index": skeleton.entry_index[skeleton.has_next_entry[skeleton.entry_index]].astype(np.int32),
+            "region_entry_ptr": index.region_entry_ptr,
+            "region_entry_idx": index.region_entry_idx,
+        },
+    )
+    cfg = get_algorithm("rdhrl").config("smoke", {"batch_size": 8192})
+    batch = jax.jit(rdhrl.te_batch, static_argnums=2)(jax.random.PRNGKey(0), tables, cfg)
+    t2_own, t2 = np.asarray(batch["te_next_entry"]), np.asarray(batch["te_target_index"])
+    for region, entries in ((1, [1, 5, 7, 8]), (2, [3, 11])):
+        drawn = t2[SKEL_LABELS[t2_own] == region]
+        assert len(drawn) > 1000 and set(drawn.tolist()) <= set(entries), (region, sorted(set(drawn.tolist())))
+        share = np.array([(drawn == e).mean() for e in entries])
+        np.testing.assert_allclose(share, 1 / len(entries), atol=0.05, err_msg=f"region {region}: {share}")
 
 
 def test_plot_regions_writes_png_and_pdf(tmp_path) -> None:
