@@ -181,8 +181,8 @@ def test_dry_run_prints_each_cells_resolved_config_and_runs_nothing(tmp_path: Pa
         "--dry-run",
     )
     assert proc.returncode == 0, proc.stderr
-    lines = proc.stdout.strip().splitlines()
-    assert len(lines) == 4 and not (tmp_path / "run").exists()
+    price, *lines = proc.stdout.strip().splitlines()
+    assert price.startswith("estimate: 4 cells to run") and len(lines) == 4 and not (tmp_path / "run").exists()
     rdhrl = next(line for line in lines if line.startswith("pointmaze-giant-stitch__rdhrl__lr-1e-4__seed1"))
     for field in ('"lr": 0.0001', '"discount": 0.995', '"n_clusters": 66', '"high_p_randomgoal": 0.5'):
         assert field in rdhrl, field
