@@ -218,10 +218,11 @@ class GridEstimate:
 def estimate(costs: Mapping[str, CellCost], slots: int) -> GridEstimate:
     """Wall time when `slots` cells run at a time: the longest-first greedy schedule of the cells' costs."""
     per_cell = {k: c.total_s for k, c in costs.items()}
-    lanes = [0.0] * max(1, slots)
+    slots = max(1, min(slots, len(per_cell)))  # no more at a time than there are cells
+    lanes = [0.0] * slots
     for seconds in sorted(per_cell.values(), reverse=True):
         lanes[lanes.index(min(lanes))] += seconds
-    return GridEstimate(len(per_cell), sum(per_cell.values()), max(1, slots), max(lanes) if per_cell else 0.0, per_cell)
+    return GridEstimate(len(per_cell), sum(per_cell.values()), slots, max(lanes) if per_cell else 0.0, per_cell)
 
 
 def hours(seconds: float) -> str:
@@ -238,7 +239,8 @@ def estimate_lines(est: GridEstimate, rates: Rates, where: str, gpus: float) -> 
     """The price of a grid, first thing: cells, parallelism, cell time and wall time; a grid beyond one
     machine says so and says where to take it."""
     lines = [
-        f"estimate: {est.cells} cells to run, {est.slots} at a time {where}: about {hours(est.wall_s)} "
+        f"estimate: {est.cells} cell{'' if est.cells == 1 else 's'} to run, {est.slots} at a time {where}: "
+        f"about {hours(est.wall_s)} "
         f"({hours(est.cell_s)} of cell time; rates: {rates.source})"
     ]
     if gpus > 0:

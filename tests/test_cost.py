@@ -79,6 +79,7 @@ def test_the_schedule_packs_longest_first_on_the_free_slot() -> None:
     est = estimate(costs, 2)
     assert (est.cell_s, est.wall_s, est.slots) == (8.0, 4.0, 2)
     assert estimate(costs, 1).wall_s == 8.0 and estimate(costs, 8).wall_s == 3.0
+    assert estimate(costs, 8).slots == 4  # no more at a time than there are cells
     assert slots_for(1, 2) == 2 and slots_for(2, 2) == 1 and slots_for(4, 2) == 1
 
 
