@@ -23,6 +23,7 @@ import statistics
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -179,7 +180,7 @@ def run_measurements(root: Path) -> list[Measurement]:
         row = json.loads(rows[-1].read_text())
         if "time/train_s" not in row:
             continue
-        config = _Config(entry.get("config", {}))
+        config = SimpleNamespace(**entry.get("config", {}))  # a manifest's config read as attributes
         out.append(
             Measurement(
                 cell_id=cell_dir.name,
@@ -197,13 +198,6 @@ def run_measurements(root: Path) -> list[Measurement]:
             )
         )
     return out
-
-
-class _Config:
-    """A manifest's config dict read as attributes (what `size_factor` reads)."""
-
-    def __init__(self, fields: Mapping[str, Any]) -> None:
-        self.__dict__.update(fields)
 
 
 @dataclass(frozen=True)
