@@ -242,6 +242,7 @@ HIQL = Algorithm(
     update=update,
     act=act,
     sample=sample,
+    families=("hierarchical", "hierarchical-awr"),
 )
 
 HGCBC = Algorithm(
@@ -255,4 +256,5 @@ HGCBC = Algorithm(
     update=update,
     act=act,
     sample=sample,
+    families=("hierarchical",),  # no value and AWR temperatures 0: not hierarchical-awr
 )

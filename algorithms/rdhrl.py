@@ -834,7 +834,13 @@ PREPARE_READS = (
 )
 
 
-def _algorithm(name: str, display_name: str, description: str, paper: RDHRLConfig) -> Algorithm:
+def _algorithm(
+    name: str,
+    display_name: str,
+    description: str,
+    paper: RDHRLConfig,
+    families: tuple[str, ...] = ("hierarchical", "hierarchical-awr", "rdhrl"),
+) -> Algorithm:
     return Algorithm(
         name=name,
         display_name=display_name,
@@ -849,6 +855,7 @@ def _algorithm(name: str, display_name: str, description: str, paper: RDHRLConfi
         act_step=act_step,
         report_prepared=report_prepared,
         prepare_reads=PREPARE_READS,
+        families=families,
     )
 
 
@@ -899,4 +906,5 @@ RDHGCBC = _algorithm(
     "RD-HGCBC",
     "RD-HGCBC: HGCBC + the reliability-driven decision mechanism (TI/TE)",
     RDHRLConfig(low_alpha=0.0, high_alpha=0.0, rep_dim=None, train_value=False, high_p_randomgoal=0.0),
+    families=("hierarchical", "rdhrl"),  # HGCBC's base: no value, AWR temperatures 0
 )

@@ -137,6 +137,10 @@ class Algorithm:
     # The config fields `prepare` reads: cells whose configs agree on them share one `prepare` result
     # (a sweep over a learning rate does not redo RD-HRL's K-Means). None: every field.
     prepare_reads: tuple[str, ...] | None = None
+    # The settings families it takes: the suites' per-task settings tables address rows to a family name
+    # (e.g. "hierarchical") or to one algorithm's name, and a row reaches this algorithm when it names one of
+    # these families or its own name (suites.settings). Declared, so a plugin joins a family by saying so.
+    families: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.display_name:

@@ -589,6 +589,40 @@ def test_family_settings_reach_the_whole_family() -> None:
     assert POINT.algo_overrides("pointmaze-medium-stitch", "gcbc") == {}
 
 
+def test_every_settings_table_names_declared_families() -> None:
+    """Each suite's rows name a family some algorithm declares, or an algorithm: a typo reaches nobody."""
+    import importlib
+
+    from harness.registry import suites
+    from suites.settings import unknown_families
+
+    modules = {name: importlib.import_module(type(s).__module__) for name, s in suites().items()}
+    tables = {name: m.ALGO_SETTINGS for name, m in modules.items() if hasattr(m, "ALGO_SETTINGS")}
+    assert {"pointmaze", "antmaze", "manipspace"} <= set(tables)
+    assert {name: unknown_families(t) for name, t in tables.items() if unknown_families(t)} == {}
+    assert unknown_families([("*", "hierarchcal", {"waysteps": 1})]) == ["hierarchcal"]
+
+
+def test_a_plugin_joins_a_family_by_declaring_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Families are declared, not read off config classes: HIQL's config without the declaration gets no
+    family row; with it, it gets them."""
+    import dataclasses
+
+    from harness import registry
+    from suites import settings
+    from suites.pointmaze import SUITE as POINT
+
+    hiql = registry.get_algorithm("hiql")
+    plugins = dict(registry.algorithms())
+    monkeypatch.setattr(settings, "get_algorithm", lambda name: plugins[name])
+    plugins["my-hiql"] = dataclasses.replace(hiql, name="my-hiql", display_name="", families=())
+    assert POINT.algo_overrides("pointmaze-large-stitch", "my-hiql") == {}
+    plugins["my-hiql"] = dataclasses.replace(hiql, name="my-hiql", display_name="")
+    assert POINT.algo_overrides("pointmaze-large-stitch", "my-hiql") == POINT.algo_overrides(
+        "pointmaze-large-stitch", "hiql"
+    )
+
+
 @pytest.mark.parametrize("task", ["antmaze-medium-diverse", "antmaze-large-play", "antmaze-ultra-diverse"])
 def test_antmaze_maze_meta_matches_the_env_frame(task: str) -> None:
     """`harness data plot` / `rollouts` draw the D4RL tasks' walls where the evaluation env has them."""
