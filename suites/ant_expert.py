@@ -38,8 +38,8 @@ import optax
 from flax import struct
 from flax.traverse_util import flatten_dict, unflatten_dict
 
-from algorithms.common.networks import MLP, default_init
 from harness.errors import HarnessError
+from harness.nn import MLP, default_init
 from harness.paths import atomic_path
 from suites.locomaze import ant_expert_path
 

@@ -1,12 +1,20 @@
-"""The engine (harness/) names no algorithm and no suite: it reaches them only through the registries."""
+"""The layers reach each other only through the registries: the engine (harness/) names no algorithm and
+no suite, the suites name no algorithm, and the algorithms name no suite. What two layers share (e.g.
+network building blocks) lives in the engine, which both may import."""
 
 from __future__ import annotations
 
 import ast
 from pathlib import Path
 
-ENGINE = Path(__file__).resolve().parent.parent / "harness"
-FORBIDDEN = ("algorithms", "suites")
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+FORBIDDEN = {  # package -> the top-level packages its modules may not import
+    "harness": ("algorithms", "suites"),
+    "suites": ("algorithms",),
+    "algorithms": ("suites",),
+}
 
 
 def imported_modules(path: Path) -> set[str]:
@@ -20,13 +28,17 @@ def imported_modules(path: Path) -> set[str]:
     return names
 
 
-def test_engine_imports_no_algorithm_or_suite() -> None:
-    offenders = {
-        str(p.relative_to(ENGINE.parent)): sorted(m for m in imported_modules(p) if m.split(".")[0] in FORBIDDEN)
-        for p in sorted(ENGINE.rglob("*.py"))
+def offenders(package: str) -> dict[str, list[str]]:
+    found = {
+        str(p.relative_to(ROOT)): sorted(m for m in imported_modules(p) if m.split(".")[0] in FORBIDDEN[package])
+        for p in sorted((ROOT / package).rglob("*.py"))
     }
-    offenders = {k: v for k, v in offenders.items() if v}
-    assert not offenders, f"engine modules import plugins directly: {offenders}"
+    return {k: v for k, v in found.items() if v}
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_layers_import_only_what_they_may(package: str) -> None:
+    assert not offenders(package), f"{package}/ modules import {', '.join(FORBIDDEN[package])}: {offenders(package)}"
 
 
 def test_the_check_sees_function_level_imports(tmp_path: Path) -> None:

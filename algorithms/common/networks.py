@@ -10,28 +10,10 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
+from harness.nn import MLP, default_init
+
 LOG_2PI = 1.8378770351409912  # log(2 pi) as float32 jnp.log gives it (a literal: no JAX work at import)
 AWR_WEIGHT_CLIP = 100.0  # HIQL / OGBench clip exp(beta * A) at 100
-
-
-def default_init(scale: float = 1.0) -> nn.initializers.Initializer:
-    return nn.initializers.variance_scaling(scale, "fan_avg", "uniform")
-
-
-class MLP(nn.Module):
-    hidden_dims: Sequence[int]
-    activate_final: bool = False
-    layer_norm: bool = False
-
-    @nn.compact
-    def __call__(self, x: jax.Array) -> jax.Array:
-        for i, dim in enumerate(self.hidden_dims):
-            x = nn.Dense(dim, kernel_init=default_init())(x)
-            if i + 1 < len(self.hidden_dims) or self.activate_final:
-                x = nn.gelu(x)
-                if self.layer_norm:
-                    x = nn.LayerNorm()(x)
-        return x
 
 
 class GoalRepresentation(nn.Module):
