@@ -26,12 +26,27 @@ from harness.results import load_results  # noqa: E402
 
 
 def keyed_rows(dirs: Sequence[str], tasks: Sequence[str], arms: Sequence[str]) -> pd.DataFrame:
-    """The rows of `dirs` (those that exist) on `tasks`, with their column key, of the arms asked for."""
+    """The rows of `dirs` (those that exist) on `tasks`, with their column key, of the arms asked for. Each dir
+    is read on its own, so a cell re-run in a second dir (to prove a committed seed reproduces) is allowed
+    and counts once (`without_reruns`)."""
     present = [d for d in dirs if (Path(d.split(":")[0]) / "rows").is_dir()]
-    rows = load_results(present)
+    rows = pd.concat([load_results([d]) for d in present], ignore_index=True)
     rows = rows[rows["task"].isin(tasks)]
     rows = rows.assign(key=[column_key(a, o) for a, o in zip(rows["algo"], rows["overrides"])])
-    return rows[rows["key"].isin(arms)]
+    return without_reruns(rows[rows["key"].isin(arms)])
+
+
+def without_reruns(rows: pd.DataFrame) -> pd.DataFrame:
+    """One row per (cell, step), the first dir's: a cell found in two dirs must agree in every field but the
+    timings, the node and the dir, or this stops."""
+    ident = ["cell_id", "step"]
+    ignored = {"node", "run_dir", "wall_time_s", *(c for c in rows.columns if c.startswith("time/"))}
+    compared = [c for c in rows.columns if c not in ignored]
+    dup = rows[rows.duplicated(ident, keep=False)]
+    differ = dup.astype(str).groupby(ident)[compared].nunique().gt(1).any(axis=1)
+    if differ.any():
+        raise SystemExit(f"a re-run cell's rows differ from its first run's: {sorted(set(differ[differ].index))}")
+    return rows.drop_duplicates(ident, keep="first")
 
 
 def _score_lines(scores: pd.DataFrame, arms: dict[str, str], pairs: Sequence[tuple[str, str]]) -> list[str]:
