@@ -111,11 +111,11 @@ PER_EPISODE = ("new_targets", "attempts")  # generation statistics, one per epis
 #     792); subgoal_steps is our waysteps; actor_p_randomgoal=0.0 (agents/hiql.py:348) is our high_p_randomgoal.
 #     Discount 0.99, expectile 0.7, rep_dim 10 and the value-goal mix 0.2/0.5/0.3 are OGBench's defaults and ours.
 #   As on the mazes, the HIQL rows go to the whole hierarchical family (temperatures only where there is a value).
-# RD-HRL: TRE clusters on the `task` feature set (the objects' state; the module docstring). On 10-episode samples of
-# the play data (10k transitions) with the default N = 60 and min_future_clusters = 3 its regions are entered once
-# every ~15 steps on cube-single (a sub-task is ~90 steps there: the carried cube crosses several clusters), ~32 on
-# puzzle-3x3 (~33 steps per button press: one entry per press) and ~39 on scene (~47 per sub-task); N and
-# min_future_clusters keep their defaults, not calibrated on these tasks.
+# RD-HRL: TRE clusters on the `task` feature set (the objects' state; the module docstring), chosen by measurement
+# on the full scene-play cpu data (reports/manipspace-regions.md): of task, objects, arm and full, only `task` puts
+# region entries near sub-task events more often than random steps do (entries within 5 steps of an event 54.6 %
+# against 33.5 %), with regions that track the discrete scene state and a TE macro-step near one sub-task
+# (35 steps against 40 between sub-task ends). N and min_future_clusters keep their defaults.
 ALGO_SETTINGS: SettingsTable = (
     ("*", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
     ("*", "hierarchical", {"waysteps": 10, "high_p_randomgoal": 0.0}),
