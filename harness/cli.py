@@ -15,6 +15,7 @@ from harness.errors import HarnessError
 if TYPE_CHECKING:
     from harness.report import ReportOptions
     from harness.results import Cell
+    from harness.suite import Suite
 
 
 def _csv(text: str) -> list[str]:
@@ -38,33 +39,36 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
-def _suite_and_dataset(task: str, profile: str):  # noqa: ANN202 - internal helper
+def _suite_of(task: str, profile: str) -> Suite:
+    """The suite of `task`, once `profile` is known to be one of its profiles."""
     from harness.registry import suite_of_task
 
     suite = suite_of_task(task)
     if profile not in suite.profiles:
         raise HarnessError(f"unknown profile {profile!r}; valid: {', '.join(suite.profiles)}")
-    return suite, suite.dataset(task, profile)
+    return suite
 
 
 def cmd_fetch(args: argparse.Namespace) -> int:
     from harness.registry import suite_of_task
+    from harness.suite import FetchesData
 
     suite = suite_of_task(args.task)
-    fetch = getattr(suite, "fetch", None)
-    if fetch is None:
+    if not isinstance(suite, FetchesData):
         raise HarnessError(f"suite {suite.name} makes its data itself; run `harness data generate {args.task}`")
-    print(f"fetched {args.task} to {fetch(args.task)}")
+    print(f"fetched {args.task} to {suite.fetch(args.task)}")
     return 0
 
 
 def cmd_expert(args: argparse.Namespace) -> int:
     """Retrain a suite's data-collection controller (e.g. the ant that walks generated antmaze data)."""
     from harness.registry import suites
+    from harness.suite import TrainsExperts
 
-    owners = [s for s in suites().values() if args.name in getattr(s, "experts", ())]
+    trainers = [s for s in suites().values() if isinstance(s, TrainsExperts)]
+    owners = [s for s in trainers if args.name in s.experts]
     if not owners:
-        known = sorted(n for s in suites().values() for n in getattr(s, "experts", ()))
+        known = sorted(n for s in trainers for n in s.experts)
         raise HarnessError(f"no suite trains an expert called {args.name!r}; known: {', '.join(known) or 'none'}")
     print(owners[0].train_expert(args.name, Path(args.out) if args.out else None, args.seed, args.steps))
     return 0
@@ -74,7 +78,11 @@ def cmd_data(args: argparse.Namespace) -> int:
     from harness.data import views
 
     started = time.time()
-    suite, dataset = _suite_and_dataset(args.task, args.profile)
+    suite = _suite_of(args.task, args.profile)
+    if args.action == "view":
+        print(data_view(args, suite))
+        return 0
+    dataset = suite.dataset(args.task, args.profile)
     if args.action == "generate":
         elapsed = time.time() - started
         print(
@@ -86,41 +94,31 @@ def cmd_data(args: argparse.Namespace) -> int:
     elif args.action == "plot":
         out = views.plot_dataset(dataset, Path(args.out))
         print(f"wrote {out}")
-    elif args.action == "regions":
-        print(regions_report(args, suite, dataset))
     return 0
 
 
-def _only_reporting_algorithm() -> str:
-    """The algorithm whose `report_prepared` `data regions` draws when --algo is not given: the first
-    registered one with the hook (the algorithms of one family share a prepare)."""
-    from harness.registry import algorithms
-
-    having = [name for name, algo in algorithms().items() if algo.report_prepared is not None]
-    if not having:
-        raise HarnessError("no registered algorithm has a report_prepared hook for `data regions`")
-    return having[0]
-
-
-def regions_report(args: argparse.Namespace, suite: object, dataset: object) -> str:
-    """The algorithm's own figure of its `prepare` output, with the config training would use."""
+def data_view(args: argparse.Namespace, suite: Suite) -> str:
+    """`harness data view`: the algorithm's `report_prepared` (its figure, then its summary) of what its `prepare`
+    makes of the task's data, with the config training would use: the suite's per-task settings, then the
+    `--set FIELD=VALUE` overrides, read as `harness run --set ALGO.FIELD=VALUE` reads them. The algorithm and its
+    config are checked before the dataset is made."""
     from harness.cell import prepare, resolve_config
-    from harness.plugin import apply_overrides
-    from harness.registry import get_algorithm
-    from harness.results import Cell
+    from harness.grid import expand_cells
+    from harness.registry import algorithms, get_algorithm
 
-    name = args.algo or _only_reporting_algorithm()
-    algo = get_algorithm(name)
+    algo = get_algorithm(args.algo)
     if algo.report_prepared is None:
-        raise HarnessError(f"algorithm {name!r} has nothing to show for `data regions` (no report_prepared hook)")
-    overrides = dict(item.split("=", 1) for item in args.set or [] if "=" in item)
-    if len(overrides) != len(args.set or []):
-        raise HarnessError("--set takes FIELD=VALUE (e.g. --set n_clusters=30)")
-    if args.n_clusters is not None:
-        overrides["n_clusters"] = "none" if args.n_clusters == "auto" else args.n_clusters
-    if args.min_future_clusters is not None:
-        overrides["min_future_clusters"] = args.min_future_clusters
-    config = apply_overrides(resolve_config(Cell(suite.name, args.task, name, 0, args.profile)), overrides, owner=name)
+        having = [name for name, a in algorithms().items() if a.report_prepared is not None]
+        raise HarnessError(
+            f"algorithm {args.algo!r} has no data view (no report_prepared hook); "
+            f"algorithms with one: {', '.join(having) or 'none'}"
+        )
+    sets = [f"{args.algo}.{item}" for item in args.set or []]
+    cells = expand_cells(suite.name, [args.task], [args.algo], [0], args.profile, sets)
+    if len(cells) > 1:
+        raise HarnessError("`harness data view` draws one config: give each --set FIELD one value")
+    config = resolve_config(cells[0])
+    dataset = suite.dataset(args.task, args.profile)
     return algo.report_prepared(dataset, prepare(algo, dataset, config), config, Path(args.out))
 
 
@@ -241,20 +239,18 @@ def build_parser() -> argparse.ArgumentParser:
         ("generate", "make (or reuse) a task's dataset"),
         ("info", "print a dataset's statistics"),
         ("plot", "draw the maze and the dataset's trajectories"),
-        ("regions", "cluster states, show transition regions (paper Fig. 4)"),
+        ("view", "an algorithm's view of what its prepare makes of the data (its report_prepared hook)"),
     ]:
         d = dsub.add_parser(action, help=text)
         d.add_argument("task")
         d.add_argument("--profile", default="cpu")
-        if action in ("plot", "regions"):
+        if action in ("plot", "view"):
             d.add_argument("--out", required=True, help="output PNG")
-        if action == "regions":
+        if action == "view":
+            d.add_argument("--algo", required=True, help="whose prepare to run and draw")
             d.add_argument(
-                "--algo", help="whose prepare to run and draw (default: the first with a report_prepared hook)"
+                "--set", action="append", help="FIELD=VALUE config override (as `run --set ALGO.FIELD=VALUE`)"
             )
-            d.add_argument("--set", action="append", help="FIELD=VALUE config override (as `run --set`)")
-            d.add_argument("--n-clusters", help="shorthand for --set n_clusters=N ('auto': Appendix C WCSS rule)")
-            d.add_argument("--min-future-clusters", type=int, help="shorthand for --set min_future_clusters=K")
         d.set_defaults(func=cmd_data)
     expert = dsub.add_parser("expert", help="retrain a suite's data-collection expert (e.g. `ant`), gate it, ship it")
     expert.add_argument("name")

@@ -2,11 +2,23 @@
 
 A suite is a plugin found through the entry-point group `harness.suites`. The engine only talks to
 suites through this interface, so a new benchmark needs no change anywhere else.
+
+`Suite` is what every suite has. The optional capabilities are protocols of their own, and the engine
+asks `isinstance(suite, Capability)` whether a suite has one (they are runtime-checkable):
+
+  ChoosesDefaultTasks  `default_tasks()`: the tasks a run without `--tasks` uses (else all of `tasks`)
+  FetchesData          `fetch(task)`: `harness data fetch` downloads the task's data
+  TrainsExperts        `experts`, `train_expert(...)`: `harness data expert NAME` retrains a data-collection
+                       controller the suite generates its data with
+  maze metadata        not a member: a suite whose tasks are mazes puts `harness.data.maze.Maze(...).as_meta()`
+                       into each dataset's meta, and `harness.data.maze.maze_of(dataset.meta)` (None: no maze)
+                       is how the engine asks (`harness data plot` and `harness rollouts` draw the walls)
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -83,13 +95,36 @@ class Suite(Protocol):
         """Per-task hyper-parameter overrides the papers use (e.g. HIQL waysteps 50 on ultra)."""
 
 
-def default_tasks(suite: Suite) -> tuple[tuple[str, ...], str | None]:
-    """The tasks a run without `--tasks` uses, and a line saying why (None: all the suite's tasks).
-
-    A suite may define `default_tasks() -> (tasks, line)`, e.g. antmaze: the D4RL tasks whose files
+@runtime_checkable
+class ChoosesDefaultTasks(Protocol):
+    """A suite whose run without `--tasks` uses some of its tasks, e.g. antmaze: the D4RL tasks whose files
     are present, else the tasks it generates itself."""
-    hook = getattr(suite, "default_tasks", None)
-    return hook() if hook is not None else (tuple(suite.tasks), None)
+
+    def default_tasks(self) -> tuple[tuple[str, ...], str]:
+        """The tasks, and a line saying which and why (the run prints it first)."""
+
+
+@runtime_checkable
+class FetchesData(Protocol):
+    """A suite that downloads its tasks' data where there is network (`harness data fetch TASK`)."""
+
+    def fetch(self, task: str) -> Path:
+        """Download `task`'s data (or find it in place); return where it is."""
+
+
+@runtime_checkable
+class TrainsExperts(Protocol):
+    """A suite that generates data with controllers it trains itself (`harness data expert NAME`)."""
+
+    experts: tuple[str, ...]  # the names `harness data expert` accepts
+
+    def train_expert(self, name: str, out: Path | None, seed: int, train_steps: int | None) -> str:
+        """Retrain expert `name` (to `out`, default: where the suite reads it); a line saying what was written."""
+
+
+def default_tasks(suite: Suite) -> tuple[tuple[str, ...], str | None]:
+    """The tasks a run without `--tasks` uses, and a line saying why (None: all the suite's tasks)."""
+    return suite.default_tasks() if isinstance(suite, ChoosesDefaultTasks) else (tuple(suite.tasks), None)
 
 
 def paper_scale_profiles(cpu_eval_episodes: int = 10) -> dict[str, Profile]:

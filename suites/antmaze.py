@@ -62,6 +62,7 @@ from typing import Any
 import numpy as np
 
 from harness.data.dataset import GoalDataset, file_digest
+from harness.data.maze import Maze
 from harness.errors import DatasetError, HarnessError
 from harness.paths import atomic_path, data_dir
 from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
@@ -69,40 +70,30 @@ from suites import locomaze
 from suites.locomaze import ultra_layout
 from suites.settings import SettingsTable, resolve_settings
 
-MAZES = ("medium", "large", "ultra")
-KINDS = ("diverse", "play")
-D4RL_TASKS = tuple(f"antmaze-{m}-{k}" for m in MAZES for k in KINDS)
+D4RL_MAZES = ("medium", "large", "ultra")  # the D4RL files' mazes, not the generated tasks' (locomaze.MAZES)
+D4RL_KINDS = ("diverse", "play")
+D4RL_TASKS = tuple(f"antmaze-{m}-{k}" for m in D4RL_MAZES for k in D4RL_KINDS)
 GENERATED = locomaze.GeneratedMazes(loco="ant", prefix="antmaze", directory="antmaze", goal_dims=None)
-TASKS = D4RL_TASKS + GENERATED.tasks
 # Per-(task, family) settings (suites/settings.py), applied in order.
 # D4RL antmaze-ultra: HIQL's published H = 50 for the whole hierarchical family (RD-HRL's Table 4:
 # "other hyperparameters consistent with HIQL", so its pi^h uses HIQL's H), and GC-IQL's ultra
 # settings from HIQL's README. The generated antmaze-ultra-{navigate,stitch} share the layout, and H.
-# Generated tasks: OGBench's HIQL settings for its antmaze datasets (impls/hyperparameters.sh): AWR
-# temperatures 3 / 3, high-level goals half random on stitch (none on navigate), discount 0.995 on
-# giant (and on ultra, the same size). RD-HRL's TRE as on the point mazes (the same data protocol
-# walks every corridor both ways; see suites/pointmaze.py), on the ant's x-y as there
-# (cluster_features="xy"): goals here are full states, and K-Means on all 29 dims splits by joint
-# configuration, not by place (reports/reproduction.md, the antmaze-medium diagnosis).
-GENERATED_SETTINGS: SettingsTable = (
-    ("antmaze-*-navigate", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
-    ("antmaze-*-stitch", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
-    ("antmaze-*-navigate", "hierarchical", {"high_p_randomgoal": 0.0}),
-    ("antmaze-*-stitch", "hierarchical", {"high_p_randomgoal": 0.5}),
-    ("antmaze-giant-*", "hierarchical", {"discount": 0.995}),
-    ("antmaze-ultra-navigate", "hierarchical", {"discount": 0.995}),
-    ("antmaze-ultra-stitch", "hierarchical", {"discount": 0.995}),
-    *(
-        (f"antmaze-{maze}-{kind}", "rdhrl", {"n_clusters": n, "min_future_clusters": 4, "cluster_features": "xy"})
-        for maze, n in locomaze.RDHRL_MAZE_TRE.items()
-        for kind in locomaze.DATASET_TYPES
-    ),
-)
+# Generated tasks (the only ones whose kinds are navigate / stitch): OGBench's HIQL settings for its
+# antmaze datasets (impls/hyperparameters.sh): AWR temperatures 3 / 3, high-level goals half random on
+# stitch (none on navigate). RD-HRL's TRE on the ant's x-y (cluster_features="xy"): goals here are full
+# states, and K-Means on all 29 dims splits by joint configuration, not by place (reports/reproduction.md,
+# the antmaze-medium diagnosis). Then each generated task's maze rows (its declaration in
+# suites/locomaze.py: RD-HRL's TRE as on the point mazes, the discount of the giant mazes).
 ALGO_SETTINGS: SettingsTable = (
     ("antmaze-ultra-*", "hierarchical", {"waysteps": 50}),
     ("antmaze-ultra-diverse", "gciql", {"discount": 0.995, "expectile": 0.7, "alpha": 1.0}),
     ("antmaze-ultra-play", "gciql", {"discount": 0.995, "expectile": 0.7, "alpha": 1.0}),
-    *GENERATED_SETTINGS,
+    ("antmaze-*-navigate", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
+    ("antmaze-*-stitch", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
+    ("antmaze-*-navigate", "hierarchical", {"high_p_randomgoal": 0.0}),
+    ("antmaze-*-stitch", "hierarchical", {"high_p_randomgoal": 0.5}),
+    ("antmaze-*-navigate", "rdhrl", {"cluster_features": "xy"}),
+    ("antmaze-*-stitch", "rdhrl", {"cluster_features": "xy"}),
 )
 
 SCALING = 4.0
@@ -111,7 +102,7 @@ OBS_DIM = 29
 MINARI_OBSERVATION_KEYS = ("achieved_goal", "observation")  # xy (2) + proprioception (27)
 
 # Minari dataset -> the gymnasium-robotics env its metadata names (the dataset's env_spec id).
-MINARI_IDS = {f"antmaze-{m}-{k}": f"D4RL/antmaze/{m}-{k}-v1" for m in ("medium", "large") for k in KINDS}
+MINARI_IDS = {f"antmaze-{m}-{k}": f"D4RL/antmaze/{m}-{k}-v1" for m in ("medium", "large") for k in D4RL_KINDS}
 ENV_IDS = {
     "antmaze-medium-diverse": "AntMaze_Medium_Diverse_GR-v4",
     "antmaze-medium-play": "AntMaze_Medium-v4",
@@ -121,8 +112,8 @@ ENV_IDS = {
     "antmaze-ultra-play": "AntMaze_UMaze-v4",
 }
 # D4RL's fixed evaluation (start, goal) cells, as in Minari's evaluation maze maps (row, column).
-EVAL_CELLS = {"medium": ((1, 1), (6, 6)), "large": ((1, 1), (7, 9))}
-EPISODE_STEPS = {"medium": 1000, "large": 1000}
+D4RL_EVAL_CELLS = {"medium": ((1, 1), (6, 6)), "large": ((1, 1), (7, 9))}
+D4RL_EPISODE_STEPS = {"medium": 1000, "large": 1000}
 
 # The ultra files mark episode boundaries unreliably (terminals flag goal hits); HIQL splits episodes
 # where consecutive rows are not continuous. Here: an xy jump between consecutive rows larger than this
@@ -139,11 +130,16 @@ D4RL_QPOS_NOISE = 0.1  # uniform(-0.1, 0.1) on every qpos entry at reset
 D4RL_QVEL_NOISE = 0.1  # 0.1 * N(0, 1) on every qvel entry at reset
 
 
+def all_tasks() -> tuple[str, ...]:
+    """The D4RL tasks, then the generated ones (of every maze declared in suites/locomaze.py)."""
+    return D4RL_TASKS + GENERATED.tasks
+
+
 def parse_task(task: str) -> tuple[str, str]:
-    """(maze, kind) of a D4RL task."""
+    """(D4RL maze, kind) of a D4RL task."""
     parts = task.split("-")
-    if len(parts) != 3 or parts[0] != "antmaze" or parts[1] not in MAZES or parts[2] not in KINDS:
-        raise HarnessError(f"unknown task {task!r}; valid choices: {', '.join(TASKS)}")
+    if len(parts) != 3 or parts[0] != "antmaze" or parts[1] not in D4RL_MAZES or parts[2] not in D4RL_KINDS:
+        raise HarnessError(f"unknown task {task!r}; valid choices: {', '.join(all_tasks())}")
     return parts[1], parts[2]
 
 
@@ -286,19 +282,19 @@ def eval_env_map(maze: str) -> list[list[Any]]:
 
     base = {"medium": maps.MEDIUM_MAZE, "large": maps.LARGE_MAZE}[maze]
     out = [[1 if c == 1 else 0 for c in row] for row in base]
-    (ri, rj), (gi, gj) = EVAL_CELLS[maze]
+    (ri, rj), (gi, gj) = D4RL_EVAL_CELLS[maze]
     out[ri][rj], out[gi][gj] = "r", "g"
     return out
 
 
 def env_maze_meta(maze: str) -> dict[str, Any]:
-    """The views' maze keys (suites/locomaze.py) in the evaluation env's gymnasium-robotics frame, where
+    """The views' maze keys (harness.data.maze) in the evaluation env's gymnasium-robotics frame, where
     cell (i, j) of an L x W map is centred at ((j + 1/2) s - W s / 2, L s / 2 - (i + 1/2) s): with the
     rows reversed, (j s - ox, i s - oy) for (ox, oy) = ((W - 1) s / 2, (L - 1) s / 2)."""
     rows = [[1 if c == 1 else 0 for c in row] for row in reversed(eval_env_map(maze))]
     length, width = len(rows), len(rows[0])
     offset = [(width - 1) * SCALING / 2, (length - 1) * SCALING / 2]
-    return {"maze_map": rows, "maze_unit": SCALING, "maze_offset": offset}
+    return Maze(np.array(rows), SCALING, offset).as_meta()
 
 
 # ---------------------------------------------------------------- evaluation env
@@ -331,7 +327,7 @@ def make_gym_env(task: str) -> Any:
 
     maze, _ = parse_task(task)
     _register_gymnasium_robotics()
-    steps = int(ultra_layout()["max_episode_steps"]) if maze == "ultra" else EPISODE_STEPS[maze]
+    steps = int(ultra_layout()["max_episode_steps"]) if maze == "ultra" else D4RL_EPISODE_STEPS[maze]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # "AntMaze_*-v4 is out of date": v4 is what Minari's data used
         env = gym.make(
@@ -438,8 +434,11 @@ class AntMazeSuite:
         "ant in mazes: OGBench-protocol navigate/stitch data generated here (medium/large/giant/"
         "ultra), and the paper's D4RL files (Minari medium/large, ultra HDF5) where placed"
     )
-    tasks: tuple[str, ...] = TASKS
     experts: tuple[str, ...] = ("ant",)
+
+    @property
+    def tasks(self) -> tuple[str, ...]:
+        return all_tasks()
 
     @property
     def profiles(self) -> dict[str, Profile]:
@@ -545,10 +544,10 @@ class AntMazeSuite:
         return default_score(progress)
 
     def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
-        """The rows of ALGO_SETTINGS that match `task` and `algo`'s family."""
+        """The rows of ALGO_SETTINGS, then of a generated task's maze, that match `task` and `algo`'s family."""
         if not GENERATED.owns(task):
             parse_task(task)
-        return resolve_settings(ALGO_SETTINGS, task, algo)
+        return resolve_settings((*ALGO_SETTINGS, *GENERATED.settings()), task, algo)
 
 
 SUITE = AntMazeSuite()

@@ -5,24 +5,26 @@ cells gives the unit direction to the next cell; the point mass takes that direc
 the ant feeds (its observation without xy, the direction) to a learned directional controller
 (`suites/ant_expert.py`); Gaussian action noise (point 0.5, ant 0.2) is added and the action clipped
 to [-1, 1]. `navigate`: episodes walk to successive random vertex cells; `stitch`: many short
-episodes, each walking to a cell 4 BFS steps from its start. Sizes (episodes x steps): navigate
-1000 x 1001 (giant and ultra 500 x 2001), stitch 5000 x 201. Mazes: OGBench's medium / large / giant
-and `ultra` (the antmaze-ultra layout, 12 x 16 like giant). Evaluation: OGBench's 5 (start, goal)
+episodes, each walking to a cell 4 BFS steps from its start. Evaluation: OGBench's 5 (start, goal)
 cell pairs per maze (ultra: ours, the first being antmaze-ultra's R -> G), success within OGBench's
 goal radius (point 1.0, ant 0.5).
 
-Dataset meta keys read by the engine's views (`harness data plot`, `harness rollouts`): `maze_map`
-(rows of 0 free / 1 wall), `maze_unit` and `maze_offset` (one number, or (x, y): cell (i, j) is
-centred at (j * unit - offset_x, i * unit - offset_y)); `maze_meta` writes them, `harness.data.maze.maze_of`
-reads them.
+A maze is declared once, as a `LocoMaze` in `MAZES` (layout, cell size, dataset sizes per task kind,
+evaluation time limit, per-family settings rows); both suites read the declarations when asked, so a
+maze added there is a task `{pointmaze,antmaze}-<maze>-{navigate,stitch}` of each, with its settings.
+Mazes: OGBench's medium / large / giant and `ultra` (the antmaze-ultra layout, 12 x 16 like giant).
+
+Dataset meta keys read by the engine's views (`harness data plot`, `harness rollouts`) are
+`harness.data.maze`'s: `Maze.as_meta` writes them, `maze_of` reads them.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from fnmatch import fnmatch
 from functools import cache
 from importlib.resources import files
 from pathlib import Path
@@ -31,43 +33,37 @@ from typing import Any
 import numpy as np
 
 from harness.data.dataset import GoalDataset
+from harness.data.maze import Maze
 from harness.errors import HarnessError
 from harness.paths import data_dir
 from harness.suite import EvalTask
 from suites import generation
 from suites.maze_oracle import MazeOracle, vertex_cells
+from suites.settings import SettingsTable
 
-LOCOS = ("point", "ant")
-MAZES = ("medium", "large", "giant", "ultra")
 DATASET_TYPES = ("navigate", "stitch")
 ACTION_NOISE = {"point": 0.5, "ant": 0.2}
 STITCH_CELLS = 4
 MAZE_UNIT = 4.0
 MAZE_OFFSET = 4.0  # OGBench: cell (i, j) centre is at (j * unit - 4, i * unit - 4)
-ULTRA_EVAL_TASKS = (((1, 1), (10, 14)), ((10, 14), (1, 1)), ((1, 14), (10, 2)), ((8, 1), (1, 14)), ((3, 9), (10, 7)))
 NUM_EVAL_TASKS = 5
-# OGBench's time limits: pointmaze-* and antmaze-{medium,large,giant} 1000; ultra (ours) 2000.
-EPISODE_LIMIT = {"medium": 1000, "large": 1000, "giant": 1000, "ultra": 2000}
 
-# RD-HRL's TRE cluster count N per maze on these data (scaled with the maze's free cells; see the
-# settings tables in suites/pointmaze.py and suites/antmaze.py).
-RDHRL_MAZE_TRE = {"medium": 20, "large": 35, "giant": 66, "ultra": 68}
+Ij = tuple[int, int]  # a maze cell (row, column)
+Sizes = Mapping[str, tuple[int, int]]  # profile -> (episodes, steps per episode)
 
-# Dataset sizes (episodes, steps per episode) per profile. `paper` = OGBench's published sizes;
-# `cpu` keeps them (each is ~1M steps); `smoke` is tiny.
-DATASET_SIZES: dict[str, dict[str, tuple[int, int]]] = {
-    "paper": {"navigate": (1000, 1001), "navigate-long": (500, 2001), "stitch": (5000, 201)},
-    "cpu": {"navigate": (1000, 1001), "navigate-long": (500, 2001), "stitch": (5000, 201)},
-    "smoke": {"navigate": (40, 201), "navigate-long": (40, 201), "stitch": (200, 51)},
-}
+# Dataset sizes per profile. `paper` = OGBench's published sizes; `cpu` keeps them (each is ~1M steps);
+# `smoke` is tiny. The giant mazes' navigate data are half as many episodes, twice as long.
+NAVIGATE: Sizes = {"paper": (1000, 1001), "cpu": (1000, 1001), "smoke": (40, 201)}
+NAVIGATE_LONG: Sizes = {"paper": (500, 2001), "cpu": (500, 2001), "smoke": (40, 201)}
+STITCH: Sizes = {"paper": (5000, 201), "cpu": (5000, 201), "smoke": (200, 51)}
 
-
-def dataset_size(maze: str, kind: str, profile: str) -> tuple[int, int]:
-    key = "navigate-long" if kind == "navigate" and maze in ("giant", "ultra") else kind
-    return DATASET_SIZES[profile][key]
-
-
-# ---------------------------------------------------------------- layouts and envs
+# Rows every generated maze task takes, in both suites, before its maze's own: RD-HRL's TRE on this data
+# protocol. Its data walk every corridor in both directions, so a corridor cluster already has 3
+# successor clusters (itself and both neighbours) and the paper's FDI > 0 rule (FDI*N+2 >= 3, tuned on
+# antmaze-ultra with N = 60) marks nearly every cluster a transition region (57 of 60 on pointmaze-medium).
+# Requiring 4 successors keeps the junctions, where trajectories meet and part (`harness data view
+# pointmaze-medium-navigate --algo rdhrl` draws the regions training uses).
+PROTOCOL_SETTINGS: SettingsTable = (("*", "rdhrl", {"min_future_clusters": 4}),)
 
 
 def ultra_layout() -> dict[str, Any]:
@@ -75,49 +71,109 @@ def ultra_layout() -> dict[str, Any]:
     return json.loads(files("suites").joinpath("data/antmaze-ultra-layout.json").read_text())
 
 
-def ultra_maze_map() -> np.ndarray:
-    """The ultra layout as OGBench's maze_map (1 wall, 0 free)."""
-    raw = ultra_layout()["maze_map"]
-    return np.array([[1 if c == 1 else 0 for c in row] for row in raw], dtype=np.int64)
+ULTRA_WALLS = tuple(tuple(1 if c == 1 else 0 for c in row) for row in ultra_layout()["maze_map"])
+ULTRA_EVAL_TASKS = (((1, 1), (10, 14)), ((10, 14), (1, 1)), ((1, 14), (10, 2)), ((8, 1), (1, 14)), ((3, 9), (10, 7)))
 
 
-def maze_meta(maze_map: np.ndarray) -> dict[str, Any]:
-    """The dataset meta keys the engine's views read (see the module docstring)."""
-    return {"maze_map": np.asarray(maze_map).tolist(), "maze_unit": MAZE_UNIT, "maze_offset": MAZE_OFFSET}
+@dataclass(frozen=True)
+class LocoMaze:
+    """One maze of the generated suites, declared once.
+
+    `settings`: (task glob, family, fields) rows (suites/settings.py) for this maze's tasks only, in
+    every maze suite: `*` reaches all of them, `antmaze-*` the ant's. `sizes`: per task kind, the
+    dataset size of each profile. `layout` (1 wall, 0 free) and `eval_cells` (its (start, goal) cell
+    pairs) come together, for a maze OGBench does not have; without them, OGBench's maze `name`.
+    """
+
+    name: str
+    episode_limit: int  # evaluation time limit, steps
+    settings: SettingsTable = ()
+    sizes: Mapping[str, Sizes] = field(default_factory=lambda: {"navigate": NAVIGATE, "stitch": STITCH})
+    layout: tuple[tuple[int, ...], ...] | None = None
+    eval_cells: tuple[tuple[Ij, Ij], ...] = ()
+    unit: float = MAZE_UNIT  # a cell's side
+
+    def __post_init__(self) -> None:
+        if (self.layout is None) != (not self.eval_cells):
+            raise HarnessError(f"maze {self.name!r}: a layout needs its eval_cells, and eval_cells a layout")
+
+    def dataset_size(self, kind: str, profile: str) -> tuple[int, int]:
+        """(episodes, steps per episode) of its `kind` data at `profile`."""
+        return self.sizes[kind][profile]
+
+    @property
+    def num_eval_tasks(self) -> int:
+        return len(self.eval_cells) or NUM_EVAL_TASKS
+
+    def env(self, loco: str, terminate_at_goal: bool = True) -> Any:
+        """The real OGBench MuJoCo maze env of `loco` ("point" / "ant") in this maze, unwrapped (no time limit)."""
+        if self.layout is None:
+            from ogbench.locomaze.maze import make_maze_env
+
+            return make_maze_env(
+                loco, "maze", maze_type=self.name, maze_unit=self.unit, terminate_at_goal=terminate_at_goal
+            )
+        env_class = _layout_env_class(loco, self.layout, self.eval_cells)
+        return env_class(maze_unit=self.unit, terminate_at_goal=terminate_at_goal)
+
+    def walls(self, loco: str) -> np.ndarray:
+        """Its map as OGBench's maze_map (1 wall, 0 free)."""
+        return np.array(self.layout, dtype=np.int64) if self.layout is not None else np.asarray(self.env(loco).maze_map)
+
+
+# The declared mazes. The cluster counts N of RD-HRL's TRE scale with the maze's free cells (medium
+# 26 -> 20). Discount 0.995 on giant: OGBench's published HIQL settings (hyperparameters table); on
+# the ant's ultra too (the same size as giant).
+MAZES: tuple[LocoMaze, ...] = (
+    LocoMaze("medium", episode_limit=1000, settings=(("*", "rdhrl", {"n_clusters": 20}),)),
+    LocoMaze("large", episode_limit=1000, settings=(("*", "rdhrl", {"n_clusters": 35}),)),
+    LocoMaze(
+        "giant",
+        episode_limit=1000,
+        sizes={"navigate": NAVIGATE_LONG, "stitch": STITCH},
+        settings=(("*", "hierarchical", {"discount": 0.995}), ("*", "rdhrl", {"n_clusters": 66})),
+    ),
+    LocoMaze(
+        "ultra",
+        episode_limit=2000,  # ours: OGBench's pointmaze-* and antmaze-{medium,large,giant} have 1000
+        sizes={"navigate": NAVIGATE_LONG, "stitch": STITCH},
+        settings=(("antmaze-*", "hierarchical", {"discount": 0.995}), ("*", "rdhrl", {"n_clusters": 68})),
+        layout=ULTRA_WALLS,
+        eval_cells=ULTRA_EVAL_TASKS,
+    ),
+)
+
+
+def maze_named(name: str) -> LocoMaze:
+    """The declaration of maze `name` in MAZES."""
+    for maze in MAZES:
+        if maze.name == name:
+            return maze
+    raise HarnessError(f"unknown maze {name!r}; declared: {', '.join(m.name for m in MAZES)}")
+
+
+# ---------------------------------------------------------------- envs
 
 
 @cache
-def _ultra_env_class(loco: str) -> type:
-    """OGBench's maze class of `loco` with the antmaze-ultra map swapped in before the XML is built."""
+def _layout_env_class(loco: str, layout: tuple[tuple[int, ...], ...], eval_cells: tuple[tuple[Ij, Ij], ...]) -> type:
+    """OGBench's maze class of `loco` with `layout` swapped in before the XML is built, and `eval_cells` its tasks."""
     from ogbench.locomaze.maze import make_maze_env
 
     base = type(make_maze_env(loco, "maze", maze_type="giant"))
 
-    class UltraMaze(base):  # type: ignore[misc, valid-type]
+    class LayoutMaze(base):  # type: ignore[misc, valid-type]
         def update_tree(self, tree: Any) -> None:
-            self.maze_map = ultra_maze_map()
+            self.maze_map = np.array(layout, dtype=np.int64)
             super().update_tree(tree)
 
         def set_tasks(self) -> None:
             self.task_infos = [
                 dict(task_name=f"task{k + 1}", init_ij=a, init_xy=self.ij_to_xy(a), goal_ij=b, goal_xy=self.ij_to_xy(b))
-                for k, (a, b) in enumerate(ULTRA_EVAL_TASKS)
+                for k, (a, b) in enumerate(eval_cells)
             ]
 
-    return UltraMaze
-
-
-def make_maze(loco: str, maze: str, terminate_at_goal: bool = True) -> Any:
-    """The real OGBench MuJoCo maze env of `loco` ("point" / "ant"), unwrapped (no time limit)."""
-    if maze == "ultra":
-        return _ultra_env_class(loco)(terminate_at_goal=terminate_at_goal)
-    from ogbench.locomaze.maze import make_maze_env
-
-    return make_maze_env(loco, "maze", maze_type=maze, terminate_at_goal=terminate_at_goal)
-
-
-def maze_map(loco: str, maze: str) -> np.ndarray:
-    return ultra_maze_map() if maze == "ultra" else np.asarray(make_maze(loco, maze).maze_map)
+    return LayoutMaze
 
 
 # ---------------------------------------------------------------- generation
@@ -179,10 +235,11 @@ def _start_and_goal(
     return init_ij, near[rng.integers(len(near))] if near else init_ij
 
 
-def _generate_episodes(args: tuple[str, str, str, str, int, list[int], int, float]) -> dict[str, np.ndarray]:
-    """Roll out episodes `episodes` of `task` (one worker's share); deterministic per episode."""
+def _generate_episodes(args: tuple[str, str, LocoMaze, str, int, list[int], int, float]) -> dict[str, np.ndarray]:
+    """Roll out episodes `episodes` of `task` (one worker's share); deterministic per episode. The maze's
+    declaration travels with the job, so a worker process builds the maze its parent was given."""
     task, loco, maze, kind, seed, episodes, steps, noise = args
-    env = make_maze(loco, maze, terminate_at_goal=False)
+    env = maze.env(loco, terminate_at_goal=False)
     oracle = MazeOracle(env.maze_map)
     vertices = vertex_cells(env.maze_map)
     act = controller(loco)
@@ -230,7 +287,7 @@ def generate_arrays(
     progress: bool = True,
     label: str = "",
 ) -> dict[str, np.ndarray]:
-    """OGBench-format arrays (observations, actions, terminals, qpos, qvel) for `task`.
+    """OGBench-format arrays (observations, actions, terminals, qpos, qvel) for `task`, of the maze named `maze`.
 
     Deterministic given (task, size, seed): each episode has its own seed, so the result does not
     depend on the number of worker processes.
@@ -238,8 +295,9 @@ def generate_arrays(
     num_episodes, steps = size
     noise = ACTION_NOISE[loco] if noise is None else noise
     workers = generation.worker_count(workers)
+    declared = maze_named(maze)
     jobs = [
-        (task, loco, maze, kind, seed, episodes, steps, noise)
+        (task, loco, declared, kind, seed, episodes, steps, noise)
         for episodes in generation.episode_chunks(num_episodes, workers)
     ]
     return generation.run_episode_jobs(
@@ -256,9 +314,9 @@ def generate_arrays(
 # ---------------------------------------------------------------- evaluation
 
 
-def eval_tasks() -> tuple[EvalTask, ...]:
-    """OGBench's 5 evaluation tasks (the env's `task_infos`), chosen through reset's `task_id` option."""
-    return tuple(EvalTask(f"task{k}", {"task_id": k}) for k in range(1, NUM_EVAL_TASKS + 1))
+def eval_tasks(count: int = NUM_EVAL_TASKS) -> tuple[EvalTask, ...]:
+    """A maze's evaluation tasks (the env's `task_infos`; OGBench's 5), chosen through reset's `task_id` option."""
+    return tuple(EvalTask(f"task{k}", {"task_id": k}) for k in range(1, count + 1))
 
 
 def seeded_reset(env: Any, seed: int, options: dict[str, Any]) -> tuple[np.ndarray, dict[str, Any]]:
@@ -269,11 +327,12 @@ def seeded_reset(env: Any, seed: int, options: dict[str, Any]) -> tuple[np.ndarr
 
 
 class LocoMazeEvalEnv:
-    """EvalEnv over an OGBench maze: the goal fed to the agent is the env's goal observation."""
+    """EvalEnv over the maze named `maze`: the goal fed to the agent is the env's goal observation."""
 
     def __init__(self, loco: str, maze: str) -> None:
-        self.env = make_maze(loco, maze, terminate_at_goal=True)
-        self.max_episode_steps = EPISODE_LIMIT[maze]
+        declared = maze_named(maze)
+        self.env = declared.env(loco, terminate_at_goal=True)
+        self.max_episode_steps = declared.episode_limit
         self.maze = maze
 
     def reset(self, task: EvalTask, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -290,7 +349,8 @@ class LocoMazeEvalEnv:
 
 @dataclass(frozen=True)
 class GeneratedMazes:
-    """The generated tasks `{prefix}-{maze}-{kind}` of one locomotion agent: data, envs, evaluation.
+    """The generated tasks `{prefix}-{maze}-{kind}` of one locomotion agent in every declared maze (MAZES, read
+    when asked): data, envs, evaluation, the mazes' settings rows.
 
     Datasets are generated on first use and cached under $HARNESS_HOME/data/<directory>/ (written
     atomically, with the OGBench-format npz beside the harness one); a damaged cached file is
@@ -302,22 +362,35 @@ class GeneratedMazes:
     directory: str
     goal_dims: tuple[int, ...] | None  # point: its xy (the whole observation); ant: None (full-state goals)
 
+    def _index(self) -> dict[str, tuple[str, str]]:
+        """task -> (maze, kind), in the order of MAZES and DATASET_TYPES."""
+        return {f"{self.prefix}-{m.name}-{k}": (m.name, k) for m in MAZES for k in DATASET_TYPES}
+
     @property
     def tasks(self) -> tuple[str, ...]:
-        return tuple(f"{self.prefix}-{m}-{k}" for m in MAZES for k in DATASET_TYPES)
+        return tuple(self._index())
 
     def owns(self, task: str) -> bool:
-        return task in self.tasks
+        return task in self._index()
 
     def beyond_medium(self, train_steps: int, eval_every: int) -> dict[str, tuple[int, int]]:
         """`Profile.task_budgets` giving every task of the mazes larger than medium this budget."""
-        return {t: (train_steps, eval_every) for t in self.tasks if self.parse(t)[0] != "medium"}
+        return {t: (train_steps, eval_every) for t, (maze, _) in self._index().items() if maze != "medium"}
 
     def parse(self, task: str) -> tuple[str, str]:
+        """(maze, kind) of `task`."""
         if not self.owns(task):
             raise HarnessError(f"unknown task {task!r}; valid choices: {', '.join(self.tasks)}")
-        _, maze, kind = task.split("-")
-        return maze, kind
+        return self._index()[task]
+
+    def settings(self) -> SettingsTable:
+        """The rows each task takes from its maze: PROTOCOL_SETTINGS, then its declaration's `settings`."""
+        return tuple(
+            (task, family, fields)
+            for task, (maze, _) in self._index().items()
+            for pattern, family, fields in (*PROTOCOL_SETTINGS, *maze_named(maze).settings)
+            if fnmatch(task, pattern)
+        )
 
     def dataset_path(self, task: str, profile: str, seed: int = 0) -> Path:
         self.parse(task)
@@ -339,7 +412,7 @@ class GeneratedMazes:
             self.loco,
             maze,
             kind,
-            size or dataset_size(maze, kind, profile),
+            size or maze_named(maze).dataset_size(kind, profile),
             seed=seed,
             workers=workers,
             noise=noise,
@@ -358,6 +431,7 @@ class GeneratedMazes:
 
     def meta(self, task: str, profile: str, seed: int) -> dict[str, Any]:
         maze, kind = self.parse(task)
+        declared = maze_named(maze)
         return {
             "task": task,
             "profile": profile,
@@ -365,12 +439,12 @@ class GeneratedMazes:
             "maze": maze,
             "kind": kind,
             "loco": self.loco,
-            **maze_meta(maze_map(self.loco, maze)),
+            **Maze(declared.walls(self.loco), declared.unit, MAZE_OFFSET).as_meta(),
         }
 
     def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:
-        self.parse(task)
-        return eval_tasks()
+        maze, _ = self.parse(task)
+        return eval_tasks(maze_named(maze).num_eval_tasks)
 
     def make_env(self, task: str) -> LocoMazeEvalEnv:
         maze, _ = self.parse(task)
@@ -378,13 +452,13 @@ class GeneratedMazes:
 
 
 def oracle_success_rate(loco: str, maze: str, act: Controller, episodes_per_task: int = 10, seed: int = 0) -> float:
-    """Share of noiseless oracle-driven episodes (OGBench's 5 evaluation tasks) that reach their goal:
+    """Share of noiseless oracle-driven episodes (the maze's evaluation tasks) that reach their goal:
     the quality gate of a data-collection controller. The oracle leads to the goal itself in its last
     cell (`oracle_direction(final_goal=True)`), so a failure is the controller's (a fall, a wall)."""
     env = LocoMazeEvalEnv(loco, maze)
     oracle = MazeOracle(env.env.maze_map)
     successes = []
-    for task in eval_tasks():
+    for task in eval_tasks(env.env.num_tasks):
         for episode in range(episodes_per_task):
             ob, _ = env.reset(task, seed + 1000 * task.options["task_id"] + episode)
             success = 0.0

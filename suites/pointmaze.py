@@ -1,10 +1,10 @@
 """The offline pointmaze suite: OGBench's MuJoCo point mass in mazes, with data generated here.
 
 Envs, layouts, the data protocol (BFS oracle + Gaussian noise 0.5; `navigate` and `stitch`) and
-evaluation are OGBench's locomaze ones, shared with the antmaze suite (suites/locomaze.py).
-Mazes: medium / large / giant, plus `ultra` (the antmaze-ultra layout). Evaluation: 5 fixed
-(start, goal) cell pairs per maze, success within 1.0 of the goal (OGBench's point-maze radius),
-score = success rate x 100.
+evaluation are OGBench's locomaze ones, shared with the antmaze suite (suites/locomaze.py), as are
+the mazes: every maze declared there (medium / large / giant, plus `ultra`, the antmaze-ultra layout).
+Evaluation: 5 fixed (start, goal) cell pairs per maze, success within 1.0 of the goal (OGBench's
+point-maze radius), score = success rate x 100.
 """
 
 from __future__ import annotations
@@ -20,40 +20,20 @@ from harness.suite import EvalTask, Profile, default_score
 from suites import locomaze
 from suites.settings import SettingsTable, resolve_settings
 
-LOCO = "point"
-MAZES = locomaze.MAZES
-DATASET_TYPES = locomaze.DATASET_TYPES
-
-# Per-(task, family) settings (suites/settings.py), applied in order.
-# 1. OGBench's published HIQL settings for exactly these datasets (OGBench hyperparameters table,
-#    pointmaze rows): AWR temperatures 3 / 3; high-level goals from the own trajectory only on
-#    navigate, half random / half trajectory on stitch; discount 0.995 on giant. They are used for
-#    the whole hierarchical family so HIQL, HGCBC, RD-HRL and its variants share one baseline
-#    (temperatures only where there is a value: HGCBC / RD-HGCBC are behaviour cloning).
-# 2. RD-HRL's TRE on point mazes. OGBench's point-maze data walk every corridor in both directions,
-#    so a corridor cluster already has 3 successor clusters (itself and both neighbours) and the
-#    paper's FDI > 0 rule (FDI*N+2 >= 3, tuned on antmaze-ultra with N = 60) marks nearly every
-#    cluster a transition region (57 of 60 on medium). Requiring 4 successors keeps the junctions,
-#    where trajectories meet and part (`harness data regions pointmaze-medium-navigate` draws the
-#    regions training uses); N scales with the maze's free cells (medium 26 -> 20).
+# Per-(task, family) settings (suites/settings.py), applied in order: OGBench's published HIQL settings
+# for exactly these datasets (OGBench hyperparameters table, pointmaze rows): AWR temperatures 3 / 3;
+# high-level goals from the own trajectory only on navigate, half random / half trajectory on stitch.
+# They are used for the whole hierarchical family so HIQL, HGCBC, RD-HRL and its variants share one
+# baseline (temperatures only where there is a value: HGCBC / RD-HGCBC are behaviour cloning). Then
+# each maze's own rows, from its declaration in suites/locomaze.py (RD-HRL's TRE, giant's discount).
 # All are overridable and sweepable with --set.
 ALGO_SETTINGS: SettingsTable = (
     ("pointmaze-*", "hierarchical-awr", {"low_alpha": 3.0, "high_alpha": 3.0}),
     ("pointmaze-*-navigate", "hierarchical", {"high_p_randomgoal": 0.0}),
     ("pointmaze-*-stitch", "hierarchical", {"high_p_randomgoal": 0.5}),
-    ("pointmaze-giant-*", "hierarchical", {"discount": 0.995}),
-    *(
-        (f"pointmaze-{maze}-*", "rdhrl", {"n_clusters": n, "min_future_clusters": 4})
-        for maze, n in locomaze.RDHRL_MAZE_TRE.items()
-    ),
 )
 
 MAZES_DATA = locomaze.GeneratedMazes(loco="point", prefix="pointmaze", directory="pointmaze", goal_dims=(0, 1))
-TASKS = MAZES_DATA.tasks
-
-
-def parse_task(task: str) -> tuple[str, str]:
-    return MAZES_DATA.parse(task)
 
 
 # ---------------------------------------------------------------- the suite
@@ -63,7 +43,10 @@ def parse_task(task: str) -> tuple[str, str]:
 class PointMazeSuite:
     name: str = "pointmaze"
     description: str = "OGBench point mass in medium/large/giant/ultra mazes; navigate & stitch data generated offline"
-    tasks: tuple[str, ...] = TASKS
+
+    @property
+    def tasks(self) -> tuple[str, ...]:
+        return MAZES_DATA.tasks
 
     @property
     def profiles(self) -> dict[str, Profile]:
@@ -93,9 +76,6 @@ class PointMazeSuite:
     def dataset(self, task: str, profile: str) -> GoalDataset:
         return MAZES_DATA.generate(task, profile)
 
-    def maze_map(self, task: str) -> np.ndarray:
-        return locomaze.maze_map(LOCO, parse_task(task)[0])
-
     def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:
         return MAZES_DATA.eval_tasks(task)
 
@@ -106,9 +86,9 @@ class PointMazeSuite:
         return default_score(progress)
 
     def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
-        """The rows of ALGO_SETTINGS that match `task` and `algo`'s family."""
-        parse_task(task)
-        return resolve_settings(ALGO_SETTINGS, task, algo)
+        """The rows of ALGO_SETTINGS, then of `task`'s maze, that match `task` and `algo`'s family."""
+        MAZES_DATA.parse(task)
+        return resolve_settings((*ALGO_SETTINGS, *MAZES_DATA.settings()), task, algo)
 
 
 SUITE = PointMazeSuite()

@@ -113,14 +113,14 @@ def test_generated_dataset_round_trips_through_the_ogbench_loader(
     data = A.SUITE.dataset("antmaze-medium-stitch", "smoke")
     assert data.meta["inputs"] == {expert.name: file_digest(expert)}  # the expert it walks with: in the manifest
     assert fingerprint(data)["inputs"] == data.meta["inputs"]
-    episodes, steps = locomaze.dataset_size("medium", "stitch", "smoke")
+    episodes, steps = locomaze.maze_named("medium").dataset_size("stitch", "smoke")
     assert data.num_episodes == episodes and data.obs_dim == 29 and data.goal_dims is None
     path = A.GENERATED.dataset_path("antmaze-medium-stitch", "smoke")
     raw = load_ogbench_npz(path.with_name(path.stem + "-ogbench.npz"))
     np.testing.assert_array_equal(raw.observations, data.observations)
     np.testing.assert_array_equal(raw.actions, data.actions)
     np.testing.assert_array_equal(raw.episode_ends, data.episode_ends)
-    assert data.meta["maze_map"] == locomaze.maze_map("ant", "medium").tolist()  # `data plot` draws the walls
+    assert data.meta["maze_map"] == locomaze.maze_named("medium").walls("ant").tolist()  # `data plot` draws the walls
     from ogbench.utils import load_dataset  # OGBench's own loader reads the file as one of its datasets
 
     theirs = load_dataset(str(path.with_name(path.stem + "-ogbench.npz")))

@@ -50,35 +50,79 @@ def test_data_commands(tmp_path: Path, session_home: Path) -> None:
     plot = tmp_path / "plot.png"
     assert harness("data", "plot", "pointmaze-large-stitch", "--profile", "smoke", "--out", str(plot)).returncode == 0
     assert plot.stat().st_size > 10_000
-    regions = harness(
+    view = harness(
         "data",
-        "regions",
+        "view",
         "pointmaze-large-stitch",
         "--profile",
         "smoke",
-        "--n-clusters",
-        "30",
+        "--algo",
+        "rdhrl",
+        "--set",
+        "n_clusters=30",
         "--out",
         str(tmp_path / "regions.png"),
     )
-    assert regions.returncode == 0 and "N = 30 clusters" in regions.stdout and (tmp_path / "regions.png").exists()
+    assert view.returncode == 0 and "N = 30 clusters" in view.stdout and (tmp_path / "regions.png").exists()
 
 
-def test_regions_are_the_regions_training_uses(tmp_path: Path, session_home: Path) -> None:
-    """`data regions` runs the same prepare with the same per-task settings as `harness run`."""
+def test_data_view_shows_what_training_prepares(tmp_path: Path, session_home: Path) -> None:
+    """`data view` runs the algorithm's prepare with the per-task settings `harness run` uses, then `--set`."""
     from harness.cell import prepare, resolve_config
     from harness.registry import get_algorithm, get_suite
     from harness.results import Cell
 
     task = "pointmaze-medium-stitch"
-    proc = harness("data", "regions", task, "--profile", "smoke", "--out", str(tmp_path / "r.png"))
+    out = tmp_path / "r.png"
+    proc = harness("data", "view", task, "--profile", "smoke", "--algo", "rdhrl", "--out", str(out))
     assert proc.returncode == 0, proc.stderr[-2000:]
     config = resolve_config(Cell("pointmaze", task, "rdhrl", 0, "smoke"))
     info = prepare(get_algorithm("rdhrl"), get_suite("pointmaze").dataset(task, "smoke"), config).info
     assert config.n_clusters == 20 and config.min_future_clusters == 4  # the suite's, not the paper's 60 / 3
     assert f"N = 20 clusters, |Z| = {info['n_regions']} transition regions (FDI*N+2 >= 4)" in proc.stdout
-    bad = harness("data", "regions", task, "--profile", "smoke", "--set", "n_clusterz=3", "--out", str(tmp_path / "x"))
-    assert bad.returncode == 2 and "has no config field 'n_clusterz'" in bad.stderr
+    assert out.stat().st_size > 10_000
+    two = harness(
+        "data",
+        "view",
+        task,
+        "--profile",
+        "smoke",
+        "--algo",
+        "rdhrl",
+        "--set",
+        "n_clusters=12",
+        "--set",
+        "min_future_clusters=3",
+        "--out",
+        str(out),
+    )
+    assert two.returncode == 0 and "N = 12 clusters" in two.stdout and "(FDI*N+2 >= 3)" in two.stdout, two.stderr
+
+
+TASK = "pointmaze-medium-stitch"
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["--algo", "nosuch"], "unknown algorithm 'nosuch'; valid choices: gcbc, gciql"),
+        (["--algo", "gcbc"], "algorithm 'gcbc' has no data view (no report_prepared hook); algorithms with one: "),
+        (["--algo", "rdhrl", "--set", "n_clusterz=3"], "rdhrl has no config field 'n_clusterz'; valid: "),
+        (["--algo", "rdhrl", "--set", "n_clusters=many"], "bad value 'many' for config field 'n_clusters'"),
+        (["--algo", "rdhrl", "--set", "n_clusters=10,20"], "draws one config: give each --set FIELD one value"),
+        (["--algo", "rdhrl", "--profile", "huge"], "unknown profile 'huge'; valid: paper, cpu, smoke"),
+    ],
+)
+def test_data_view_bad_input_is_one_line_before_any_data(
+    args: list[str], expected: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from harness import cli
+
+    monkeypatch.setenv("HARNESS_HOME", str(tmp_path))
+    assert cli.main(["data", "view", TASK, "--profile", "smoke", *args, "--out", str(tmp_path / "v.png")]) == 2
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(lines) == 1 and expected in lines[0], lines
+    assert not (tmp_path / "data").exists()  # refused before the dataset was made
 
 
 def test_rollouts_draws_a_smoke_checkpoint(tmp_path: Path, session_home: Path) -> None:
@@ -186,6 +230,44 @@ def test_dry_run_prints_each_cells_resolved_config_and_runs_nothing(tmp_path: Pa
     rdhrl = next(line for line in lines if line.startswith("pointmaze-giant-stitch__rdhrl__lr-1e-4__seed1"))
     for field in ('"lr": 0.0001', '"discount": 0.995', '"n_clusters": 66', '"high_p_randomgoal": 0.5'):
         assert field in rdhrl, field
+
+
+class _Fetcher:
+    """A duck-typed suite that fetches (it subclasses nothing)."""
+
+    name = "fetcher"
+
+    def fetch(self, task: str) -> Path:
+        return Path("/data") / task
+
+
+class _Trainer:
+    name, experts = "trainer", ("horse",)
+
+    def train_expert(self, name: str, out: Path | None, seed: int, train_steps: int | None) -> str:
+        return f"trained {name} with seed {seed}"
+
+
+def test_the_cli_asks_the_suite_protocol_for_optional_capabilities(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from harness import cli, registry
+    from harness.suite import ChoosesDefaultTasks, FetchesData, TrainsExperts, default_tasks
+
+    point, ant = registry.get_suite("pointmaze"), registry.get_suite("antmaze")
+    assert all(isinstance(ant, p) for p in (ChoosesDefaultTasks, FetchesData, TrainsExperts))
+    assert not any(isinstance(point, p) for p in (ChoosesDefaultTasks, FetchesData, TrainsExperts))
+    assert default_tasks(point) == (point.tasks, None) and default_tasks(ant) == ant.default_tasks()
+    assert cli.main(["data", "fetch", TASK]) == 2
+    assert cli.main(["data", "expert", "horse"]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        f"harness: error: suite pointmaze makes its data itself; run `harness data generate {TASK}`",
+        "harness: error: no suite trains an expert called 'horse'; known: ant",
+    ]
+    monkeypatch.setattr(registry, "suite_of_task", lambda task: _Fetcher())
+    monkeypatch.setattr(registry, "suites", lambda: {"pointmaze": point, "trainer": _Trainer()})
+    assert cli.main(["data", "fetch", "t"]) == 0 and cli.main(["data", "expert", "horse", "--seed", "3"]) == 0
+    assert capsys.readouterr().out.splitlines() == ["fetched t to /data/t", "trained horse with seed 3"]
 
 
 class _ScriptedEnv:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from harness.data.dataset import GoalDataset
-from harness.data.maze import POSITION_DIMS, maze_of, plane_dims
+from harness.data.maze import POSITION_DIMS, Maze, maze_of, plane_dims
 from harness.data.views import in_wall
 
 
@@ -19,6 +19,15 @@ def test_maze_of_reads_the_meta_with_its_defaults() -> None:
     assert given is not None and given.unit == 2.0
     np.testing.assert_array_equal(given.offsets, [1.0, 3.0])
     assert maze_of({}) is None and maze_of({"maze_map": None, "task": "x"}) is None
+
+
+def test_as_meta_writes_what_maze_of_reads() -> None:
+    maze = Maze(np.array([[1, 0], [0, 0]]), 2.0, [1.0, 3.0])
+    meta = maze.as_meta()
+    assert meta == {"maze_map": [[1, 0], [0, 0]], "maze_unit": 2.0, "maze_offset": [1.0, 3.0]}  # plain, JSON-ready
+    back = maze_of({"task": "t", **meta})
+    assert back is not None and (back.unit, back.offset) == (2.0, [1.0, 3.0])
+    np.testing.assert_array_equal(back.walls, maze.walls)
 
 
 def test_in_wall_uses_the_cell_layout() -> None:

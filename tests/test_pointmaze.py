@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from suites import locomaze, pointmaze
+from suites import locomaze
 from suites.maze_oracle import MazeOracle, bfs_distances, vertex_cells
 from suites.pointmaze import MAZES_DATA, SUITE
 
 
 def make_maze(maze: str):  # noqa: ANN201
-    return locomaze.make_maze("point", maze)
+    return locomaze.maze_named(maze).env("point")
 
 
 def _cells(env, xy: np.ndarray) -> np.ndarray:  # noqa: ANN001
@@ -21,7 +21,7 @@ def _cells(env, xy: np.ndarray) -> np.ndarray:  # noqa: ANN001
 @pytest.mark.parametrize("task", ["pointmaze-medium-navigate", "pointmaze-ultra-stitch", "pointmaze-large-stitch"])
 def test_trajectories_never_enter_walls(task: str) -> None:
     arrays = MAZES_DATA.arrays(task, "smoke", workers=1, progress=False, size=(10, 120))
-    maze, _ = pointmaze.parse_task(task)
+    maze, _ = MAZES_DATA.parse(task)
     env = make_maze(maze)
     cells = _cells(env, arrays["observations"])
     assert (env.maze_map[cells[:, 0], cells[:, 1]] == 0).all()
@@ -57,11 +57,12 @@ def test_generation_is_deterministic_and_worker_independent() -> None:
 
 
 def test_stitch_episodes_are_short_and_navigate_long() -> None:
+    medium = locomaze.maze_named("medium")
     for profile in ("paper", "cpu"):
-        nav_eps, nav_len = locomaze.dataset_size("medium", "navigate", profile)
-        st_eps, st_len = locomaze.dataset_size("medium", "stitch", profile)
+        nav_eps, nav_len = medium.dataset_size("navigate", profile)
+        st_eps, st_len = medium.dataset_size("stitch", profile)
         assert (nav_eps, nav_len, st_eps, st_len) == (1000, 1001, 5000, 201)
-        assert locomaze.dataset_size("giant", "navigate", profile) == (500, 2001)
+        assert locomaze.maze_named("giant").dataset_size("navigate", profile) == (500, 2001)
 
 
 def test_suite_dataset_is_cached_and_in_ogbench_format(medium_stitch, session_home) -> None:  # noqa: ANN001
@@ -80,7 +81,7 @@ def test_suite_dataset_is_cached_and_in_ogbench_format(medium_stitch, session_ho
 
 def test_ultra_layout_and_eval_tasks() -> None:
     env = make_maze("ultra")
-    np.testing.assert_array_equal(env.maze_map, locomaze.ultra_maze_map())
+    np.testing.assert_array_equal(env.maze_map, locomaze.maze_named("ultra").walls("point"))
     layout = locomaze.ultra_layout()["maze_map"]
     start = next((i, j) for i, row in enumerate(layout) for j, v in enumerate(row) if v == "R")
     goal = next((i, j) for i, row in enumerate(layout) for j, v in enumerate(row) if v == "G")

@@ -594,10 +594,12 @@ def test_every_settings_table_names_declared_families() -> None:
     import importlib
 
     from harness.registry import suites
+    from suites.locomaze import MAZES, PROTOCOL_SETTINGS
     from suites.settings import unknown_families
 
     modules = {name: importlib.import_module(type(s).__module__) for name, s in suites().items()}
     tables = {name: m.ALGO_SETTINGS for name, m in modules.items() if hasattr(m, "ALGO_SETTINGS")}
+    tables["declared mazes"] = [(p, f, v) for maze in MAZES for p, f, v in (*PROTOCOL_SETTINGS, *maze.settings)]
     assert {"pointmaze", "antmaze", "manipspace"} <= set(tables)
     assert {name: unknown_families(t) for name, t in tables.items() if unknown_families(t)} == {}
     assert unknown_families([("*", "hierarchcal", {"waysteps": 1})]) == ["hierarchcal"]

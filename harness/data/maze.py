@@ -1,6 +1,8 @@
-"""Maze geometry, read in one place from the keys maze datasets carry in their meta (`maze_map`,
-`maze_unit`, `maze_offset`; suites/locomaze.py describes them), and the observation dims that
-hold the agent's position."""
+"""Maze geometry, the keys maze datasets carry in their meta (`maze_map`, `maze_unit`, `maze_offset`),
+written in one place (`Maze.as_meta`) and read in one (`maze_of`), and the observation dims that hold
+the agent's position. A suite whose tasks are mazes puts `Maze(...).as_meta()` into each dataset's meta
+(the `Suite` protocol's maze metadata, harness/suite.py); `harness data plot` and `harness rollouts`
+then draw its walls."""
 
 from __future__ import annotations
 
@@ -35,6 +37,10 @@ class Maze:
     def offsets(self) -> np.ndarray:
         """(offset_x, offset_y)."""
         return np.broadcast_to(np.asarray(self.offset, dtype=np.float64), (2,))
+
+    def as_meta(self) -> dict[str, Any]:
+        """The dataset meta keys `maze_of` reads back: what a maze suite writes into its datasets' meta."""
+        return {"maze_map": self.walls.tolist(), "maze_unit": self.unit, "maze_offset": self.offset}
 
 
 def maze_of(meta: dict[str, Any]) -> Maze | None:
