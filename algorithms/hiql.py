@@ -119,31 +119,56 @@ def pairs(*xs: tuple[jax.Array, jax.Array]) -> tuple[jax.Array, jax.Array]:
 
 
 def value_loss(
-    value_params: dict, target_params: dict, nets: HierarchicalNets, batch: dict, cfg: HierarchicalConfig
+    value: GoalValue, value_params: dict, target_params: dict, batch: dict, discount: float, expectile: float
 ) -> tuple[jax.Array, dict]:
-    """Eq. (11) with IQL's expectile loss and the min/mean of the twin target (HIQL). The target
-    value is OGBench's: Polyak-averaged heads on the online phi (stop-gradient)."""
+    """Eq. (11) for the twin `value` network (HIQL's V; RD-HRL's TE on its own batch): IQL's expectile loss and
+    the min/mean of the twin target. The target value is OGBench's: Polyak-averaged heads on the online phi
+    (stop-gradient)."""
     b = batch["observations"].shape[0]
     goals = batch["value_goals"]
     obs, goals = pairs((batch["next_observations"], goals), (batch["observations"], goals))
     target = with_online_phi(target_params, value_params)
-    target_v = nets.value.apply(target, obs, goals)  # one call for both target evaluations
+    target_v = value.apply(target, obs, goals)  # one call for both target evaluations
     next_v1, next_v2 = target_v[0, :b], target_v[1, :b]
     v_t = target_v[:, b:].mean(0)
-    discount_mask = cfg.discount * batch["masks"]
+    discount_mask = discount * batch["masks"]
     adv = batch["rewards"] + discount_mask * jnp.minimum(next_v1, next_v2) - v_t
-    v1, v2 = nets.value.apply(value_params, batch["observations"], batch["value_goals"])
-    loss1 = expectile_loss(adv, batch["rewards"] + discount_mask * next_v1 - v1, cfg.expectile).mean()
-    loss2 = expectile_loss(adv, batch["rewards"] + discount_mask * next_v2 - v2, cfg.expectile).mean()
+    v1, v2 = value.apply(value_params, batch["observations"], batch["value_goals"])
+    loss1 = expectile_loss(adv, batch["rewards"] + discount_mask * next_v1 - v1, expectile).mean()
+    loss2 = expectile_loss(adv, batch["rewards"] + discount_mask * next_v2 - v2, expectile).mean()
     return loss1 + loss2, {"value_loss": loss1 + loss2, "v_mean": (v1 + v2).mean() / 2, "adv_mean": adv.mean()}
 
 
-def goal_values(nets: HierarchicalNets, value_params: dict, obs: jax.Array, goals: jax.Array) -> jax.Array:
-    return nets.value.apply(value_params, obs, goals).mean(0)
+def goal_values(value: GoalValue, value_params: dict, obs: jax.Array, goals: jax.Array) -> jax.Array:
+    """The twin `value` network's mean V(s, g)."""
+    return value.apply(value_params, obs, goals).mean(0)
 
 
-def representation(nets: HierarchicalNets, value_params: dict, obs: jax.Array, goals: jax.Array) -> jax.Array:
-    return nets.value.apply(value_params, obs, goals, method=GoalValue.representation)
+def representation(value: GoalValue, value_params: dict, obs: jax.Array, goals: jax.Array) -> jax.Array:
+    """phi(s, g) of the `value` network (the raw goal where it has none)."""
+    return value.apply(value_params, obs, goals, method=GoalValue.representation)
+
+
+def advantages(
+    value: GoalValue,
+    value_params: dict,
+    batch: dict,
+    cfg: HierarchicalConfig,
+    high_goals: jax.Array,
+    high_targets: jax.Array,
+) -> tuple[jax.Array, jax.Array]:
+    """Eq. 4's A^l = V(s_{t+1}, s_{t+H}) - V(s_t, s_{t+H}) and Eq. 3's A^h = V(s_{t+H}, g) - V(s_t, g) (g =
+    `high_goals`, s_{t+H} = `high_targets`), from one call of the frozen value; zeros without a value (HGCBC)."""
+    obs, low_goals = batch["observations"], batch["low_actor_goals"]
+    b = obs.shape[0]
+    if not cfg.train_value:
+        zeros = jnp.zeros(b)
+        return zeros, zeros
+    stacked = pairs(
+        (obs, low_goals), (batch["next_observations"], low_goals), (obs, high_goals), (high_targets, high_goals)
+    )
+    v = goal_values(value, jax.lax.stop_gradient(value_params), *stacked)
+    return v[b : 2 * b] - v[:b], v[3 * b :] - v[2 * b : 3 * b]
 
 
 def actor_losses(
@@ -153,28 +178,17 @@ def actor_losses(
     cfg: HierarchicalConfig,
     high_goals: jax.Array,
     high_targets: jax.Array,
-    high_adv: jax.Array | None = None,
+    low_adv: jax.Array,
+    high_adv: jax.Array,
 ) -> tuple[jax.Array, dict]:
-    """AWR for pi^l (Eq. 4) and pi^h (Eq. 3, conditioned on `high_goals`); the value is frozen here.
-    `high_adv`, if given, replaces A^h = V(s_{t+H}, g) - V(s_t, g) (RD-HRL-TI uses a TE advantage)."""
+    """AWR for pi^l (Eq. 4) with weight exp(beta A^l) and pi^h (Eq. 3, conditioned on `high_goals`, imitating
+    phi(s, `high_targets`)) with weight exp(beta A^h); the advantages are the caller's (HIQL's: `advantages`)."""
     obs = batch["observations"]
     low_goals = batch["low_actor_goals"]
     vp = jax.lax.stop_gradient(params["value"])
     b = obs.shape[0]
-    if cfg.train_value:
-        v = goal_values(
-            nets,
-            vp,
-            *pairs(
-                (obs, low_goals), (batch["next_observations"], low_goals), (obs, high_goals), (high_targets, high_goals)
-            ),
-        )
-        low_adv, value_high_adv = v[b : 2 * b] - v[:b], v[3 * b :] - v[2 * b : 3 * b]
-    else:
-        low_adv = value_high_adv = jnp.zeros(b)
-    high_adv = value_high_adv if high_adv is None else high_adv
     low_w, high_w = awr_weights(low_adv, cfg.low_alpha), awr_weights(high_adv, cfg.high_alpha)
-    reps = jax.lax.stop_gradient(representation(nets, vp, *pairs((obs, low_goals), (obs, high_targets))))
+    reps = jax.lax.stop_gradient(representation(nets.value, vp, *pairs((obs, low_goals), (obs, high_targets))))
     low_rep, target_rep = reps[:b], reps[b:]
     low_mean = nets.low_actor.apply(params["low_actor"], obs, low_rep)
     low_loss = -(low_w * gaussian_log_prob(low_mean, batch["actions"])).mean()
@@ -192,9 +206,13 @@ def actor_losses(
 
 def hierarchical_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, dict]:
     cfg, nets = state.config, state_networks(state)
-    loss, metrics = actor_losses(params, nets, batch, cfg, batch["high_actor_goals"], batch["high_actor_targets"])
+    goals, targets = batch["high_actor_goals"], batch["high_actor_targets"]
+    low_adv, high_adv = advantages(nets.value, params["value"], batch, cfg, goals, targets)
+    loss, metrics = actor_losses(params, nets, batch, cfg, goals, targets, low_adv, high_adv)
     if cfg.train_value:
-        v_loss, v_metrics = value_loss(params["value"], state.target_params["value"], nets, batch, cfg)
+        v_loss, v_metrics = value_loss(
+            nets.value, params["value"], state.target_params["value"], batch, cfg.discount, cfg.expectile
+        )
         loss, metrics = loss + v_loss, {**metrics, **v_metrics}
     return loss, metrics
 

@@ -20,7 +20,7 @@ decision-level target held until it is reached). Both are batched and pure (jitt
 is any pytree with a leading batch axis. `targets` is a dict of named intermediate targets in observation
 space, each (batch, obs_dim); `harness rollouts` draws them over time. With the hooks, evaluation uses
 `act_step`; without them, `act`. `report_prepared` draws what `prepare` made into `out` and returns a text
-summary; `harness data regions` calls it on the output of the same `prepare`, with the same per-task
+summary; `harness data view TASK --algo A` calls it on the output of the same `prepare`, with the same per-task
 settings and `--set` overrides, that training uses.
 
 The engine owns jit, lax.scan, vmap over seeds, checkpoints and NaN detection, and assumes:
@@ -28,6 +28,8 @@ The engine owns jit, lax.scan, vmap over seeds, checkpoints and NaN detection, a
 - `configs[profile]` are frozen, hashable dataclasses (tuples, not lists): a config is a static argument
   of `jax.jit` and a key of the compiled-program cache (harness.train), overrides apply through
   `dataclasses.replace`, and `dataclasses.asdict` records it in the manifest and the prepare cache key.
+  A switch is a `Literal[...]`-typed field: its value is checked against the Literal's values (`choice_problem`)
+  in every profile when the `Algorithm` is constructed and after every override (`--set`, per-task settings).
 - `sample` is always traced by JAX, also for `jax=False` plugins (harness.train jits it with the config
   static): write it with jax.numpy / jax.random over `tables`, the device arrays of the dataset plus
   `prepare`'s tables.
@@ -53,7 +55,7 @@ import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Literal, Protocol
 
 import jax
 import numpy as np
@@ -224,6 +226,9 @@ def _config_problem(configs: Mapping[str, Any]) -> str | None:
             hash(config)
         except TypeError as exc:
             return f"{what} must be hashable (tuples, not lists): {exc}"
+        problem = choice_problem(config)
+        if problem:
+            return f"{what}: {problem}"
     missing = [p for p in REQUIRED_PROFILES if p not in configs]
     if missing:
         return (
@@ -256,11 +261,25 @@ def check_sample(algo: Algorithm, tables: Tables, config: Any) -> None:
         ) from exc
 
 
+def choice_problem(config: Any) -> str | None:
+    """What is wrong with a config dataclass's `Literal[...]`-typed fields (its switches), or None: the first
+    field whose value is not one of its Literal's values, named with the value and the allowed values."""
+    hints = typing.get_type_hints(type(config))
+    for f in dataclasses.fields(config):
+        allowed, value = typing.get_args(hints[f.name]), getattr(config, f.name)
+        if typing.get_origin(hints[f.name]) is Literal and value not in allowed:
+            *rest, last = map(repr, allowed)
+            return f"{f.name} must be {', '.join(rest) + ' or ' if rest else ''}{last}; got {value!r}"
+    return None
+
+
 def _coerce(value: Any, annotation: Any, name: str) -> Any:
     """Turn a command-line string into the type of the config field."""
     if not isinstance(value, str):
         return value
     origin = typing.get_origin(annotation)
+    if origin is Literal:  # the allowed value it spells (choice_problem names the allowed values otherwise)
+        return next((choice for choice in typing.get_args(annotation) if str(choice) == value), value)
     args = [a for a in typing.get_args(annotation) if a is not type(None)]
     if value.lower() in ("none", "null") and type(None) in typing.get_args(annotation):
         return None
@@ -280,7 +299,8 @@ def _coerce(value: Any, annotation: Any, name: str) -> Any:
 
 
 def apply_overrides(config: Any, overrides: Mapping[str, Any], owner: str) -> Any:
-    """dataclasses.replace with validation and string coercion; unknown keys are one-line errors."""
+    """dataclasses.replace with validation and string coercion; unknown keys and values outside a Literal
+    field's choices (choice_problem) are one-line errors."""
     fields = {f.name: f for f in dataclasses.fields(config)}
     hints = typing.get_type_hints(type(config))
     changes = {}
@@ -288,4 +308,8 @@ def apply_overrides(config: Any, overrides: Mapping[str, Any], owner: str) -> An
         if key not in fields:
             raise HarnessError(f"{owner} has no config field {key!r}; valid: {', '.join(sorted(fields))}")
         changes[key] = _coerce(value, hints[key], key)
-    return dataclasses.replace(config, **changes)
+    config = dataclasses.replace(config, **changes)
+    problem = choice_problem(config)
+    if problem:
+        raise HarnessError(f"{owner}: {problem}")
+    return config

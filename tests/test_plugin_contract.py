@@ -6,6 +6,8 @@ from __future__ import annotations
 import dataclasses
 import pickle
 import re
+from dataclasses import dataclass
+from typing import Literal
 
 import jax
 import jax.numpy as jnp
@@ -14,10 +16,10 @@ import pytest
 
 from harness.data.samplers import device_tables
 from harness.errors import HarnessError
-from harness.plugin import Algorithm, Prepared, Spec, check_state
+from harness.plugin import Algorithm, Prepared, Spec, apply_overrides, check_state
 from harness.registry import algorithms
 from harness.train import Trainer, init_state, params_finite
-from tests.contract_plugins import BROKEN_AT_CONSTRUCTION, HOST_SAMPLE, NO_PARAMS
+from tests.contract_plugins import BROKEN_AT_CONSTRUCTION, GOOD, HOST_SAMPLE, NO_PARAMS
 
 SPEC = Spec(obs_dim=2, action_dim=2)
 TABLES = {name: jnp.zeros((16, 2)) for name in ("observations", "actions", "next_observations")}
@@ -54,6 +56,33 @@ def test_sample_must_trace_even_without_jax() -> None:
         "algorithm 'host-sample' breaks the plugin contract: sample cannot be traced by JAX (it is, even with "
         "jax=False): TracerArrayConversionError:"
     )
+
+
+@dataclass(frozen=True)
+class SwitchConfig:
+    head: Literal["gauss", "softmax"] = "gauss"
+    mode: Literal["a", "b", "c"] = "a"
+    width: int = 8
+
+
+def test_a_switch_outside_its_literal_is_one_line() -> None:
+    """Every plugin's Literal-typed config fields (its switches) are checked by the engine: in every profile at
+    construction and after each override (`--set` strings are coerced to the choice they spell), in one line
+    naming the field, the value and the allowed values."""
+    config = SwitchConfig()
+    assert apply_overrides(config, {"head": "softmax", "mode": "c"}, "switches") == SwitchConfig("softmax", "c")
+    with pytest.raises(HarnessError) as exc:
+        apply_overrides(config, {"width": "16", "mode": "d"}, "switches")
+    assert one_line(exc) == "switches: mode must be 'a', 'b' or 'c'; got 'd'"
+    with pytest.raises(HarnessError) as exc:
+        Algorithm(**{**GOOD, "configs": {"cpu": config, "smoke": SwitchConfig(head="sigmoid")}})
+    assert one_line(exc) == (
+        "algorithm 'broken' breaks the plugin contract: configs['smoke'] (SwitchConfig): head must be 'gauss' or "
+        "'softmax'; got 'sigmoid'"
+    )
+    with pytest.raises(HarnessError) as exc:  # a registered plugin's switch, through Algorithm.config (--set)
+        algorithms()["rdhrl"].config("smoke", {"ti_head": "categoricl"})
+    assert one_line(exc) == "rdhrl: ti_head must be 'absolute', 'residual' or 'categorical'; got 'categoricl'"
 
 
 _PREPARED: dict[tuple, Prepared] = {}

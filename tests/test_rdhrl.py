@@ -1,10 +1,11 @@
-"""RD-HRL family (algorithms/rdhrl.py): TE/TI sampling checked by hand (Eq. 8-10), each variant
+"""RD-HRL family (algorithms/rdhrl/): TE/TI sampling checked by hand (Eq. 8-10), each variant
 changes exactly its piece, every variant trains under the Trainer, and RD-HRL learns on the real env."""
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import typing
 
 import jax
 import jax.numpy as jnp
@@ -129,8 +130,26 @@ def test_cluster_features_choose_the_dims_k_means_sees() -> None:
     with pytest.raises(HarnessError, match="needs a maze dataset") as exc:
         rdhrl.cluster_dims(point, config("rdhrl", cluster_features="xy"))
     assert "\n" not in str(exc.value)
-    with pytest.raises(HarnessError, match="cluster_features must be one of goal, full, xy"):
+    with pytest.raises(HarnessError, match="cluster_features must be 'goal', 'full', 'xy' or 'suite:NAME' .*got 'pos'"):
         config("rdhrl", cluster_features="pos")
+
+
+@pytest.mark.parametrize(
+    "overrides, expected",
+    [
+        ({"cluster_features": "suite:"}, "cluster_features must be 'goal', 'full', 'xy' or 'suite:NAME' "),
+        ({"ti_head": "categorical", "ti_target": "2H"}, "ti_head='categorical' chooses among regions"),
+        ({"ti_advantage": "value", "train_value": False}, "ti_advantage='value' needs train_value=True"),
+        ({"te_reward": "papr"}, "rdhrl: te_reward must be 'negative' or 'paper'; got 'papr'"),  # the engine's
+    ],
+)
+def test_bad_configs_are_one_line(overrides: dict, expected: str) -> None:
+    """RD-HRL's own checks (config.validate: the "suite:NAME" form, combinations that cannot work) and the
+    engine's check of its Literal switches, each one line where the config is made."""
+    assert config("rdhrl", cluster_features="suite:task").cluster_features == "suite:task"
+    with pytest.raises(HarnessError) as exc:
+        config("rdhrl", **overrides)
+    assert expected in str(exc.value) and "\n" not in str(exc.value)
 
 
 # ---------------------------------------------------------------- TE batches (Eq. 8-9)
@@ -304,7 +323,8 @@ def test_rdhrl_acts_towards_the_ti_target() -> None:
         out = rdhrl.ti_head_output(state, state.params["ti"], OBS, GOALS)
         g_ti = rdhrl.ti_prediction(state, OBS, out, GOALS)
         if head == "residual":
-            np.testing.assert_allclose(g_ti, OBS + rdhrl.state_networks(state).ti.apply(state.params["ti"], OBS, GOALS))
+            raw = rdhrl.ti_network(state.config, SPEC.obs_dim, len(REGION_STATES)).apply(state.params["ti"], OBS, GOALS)
+            np.testing.assert_allclose(g_ti, OBS + raw)
         if head == "categorical":
             assert out.shape == (6, 4)  # three regions and g
             key = jax.random.split(KEY)[0]
@@ -502,6 +522,13 @@ def test_advantage_sources(smoke_data) -> None:
     _, m = loss(state.params, state, batch)
     _, mp = loss(_perturb(state, "te").params, state, batch)
     assert abs(float(m["high_actor_loss"]) - float(mp["high_actor_loss"])) > 1e-6
+
+
+def test_each_ti_head_value_is_one_head_object() -> None:
+    """The ti_head switch's Literal values and the head objects it selects are the same set of names."""
+    from algorithms.rdhrl.ti import TI_HEADS
+
+    assert set(TI_HEADS) == set(typing.get_args(typing.get_type_hints(rdhrl.RDHRLConfig)["ti_head"]))
 
 
 def test_variant_configs() -> None:

@@ -54,7 +54,8 @@ def test_target_value_reads_the_online_goal_representation(medium_navigate) -> N
     phi = online["params"]["goal_rep"]
     shifted = jax.tree.map(lambda p: p + 0.5 * jax.random.normal(jax.random.PRNGKey(1), p.shape), phi)
     moved = {"params": {**online["params"], "goal_rep": shifted}}
-    _, metrics = hiql.value_loss(moved, state.target_params["value"], nets, batch, state.config)
+    cfg = state.config
+    _, metrics = hiql.value_loss(nets.value, moved, state.target_params["value"], batch, cfg.discount, cfg.expectile)
     next_v = nets.value.apply(moved, batch["next_observations"], batch["value_goals"])
     v_t = nets.value.apply(moved, batch["observations"], batch["value_goals"]).mean(0)
     adv = batch["rewards"] + state.config.discount * batch["masks"] * next_v.min(0) - v_t

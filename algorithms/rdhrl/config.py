@@ -1,0 +1,83 @@
+"""RD-HRL's configuration: `RDHRLConfig` (HIQL's fields plus TRE / TE / TI and the ablation switches), its
+RD-HRL-specific checks, and the cpu / smoke profiles.
+
+The switches are `Literal` fields, checked by the engine's one validator (harness.plugin.choice_problem)
+in every profile and after every override; `validate` holds only what that cannot say: the "suite:NAME"
+form of cluster_features and the checks that read two fields.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Literal
+
+from algorithms import hiql
+from harness.errors import HarnessError
+
+CLUSTER_FEATURES = ("goal", "full", "xy")  # or "suite:NAME" (SUITE_FEATURES)
+SUITE_FEATURES = "suite:"  # cluster_features "suite:NAME": the dataset's meta["feature_sets"][NAME]
+
+
+@dataclass(frozen=True)
+class RDHRLConfig(hiql.HierarchicalConfig):
+    # TRE (Eq. 5-6, App. C)
+    n_clusters: int | None = 60  # N; None = automatic (App. C, third difference of WCSS)
+    n_clusters_candidates: tuple[int, ...] = (10, 20, 30, 40, 50, 60, 70, 80, 90, 100)
+    min_future_clusters: int = 3  # Z = {c : FDI(c) * N + 2 >= this}; 3 is the paper's FDI > 0
+    # CLUSTER_FEATURES: "goal": the suite's goal dims; "full": all dims; "xy": a maze agent's position;
+    # or "suite:NAME": a suite's set (a str, not a Literal, for that form)
+    cluster_features: str = "goal"
+    tre_seed: int = 0
+    # TE (Eq. 8-9) and TI (Eq. 10)
+    te_hidden_dims: tuple[int, ...] = (512, 512, 512)
+    ti_hidden_dims: tuple[int, ...] = (256, 256)
+    ti_alpha: float | None = 10.0  # beta of Eq. 10 ("beta-d": exp(beta^d A^TI)); None = high_alpha
+    # "beta-d" (Eq. 10 literally) | "per-step" (A^TI normalised by d: exp(ti_alpha * A^TI / d))
+    ti_weighting: Literal["beta-d", "per-step"] = "per-step"
+    # "absolute" (Gaussian over s_z) | "residual" (s + Delta) | "categorical" (a softmax over Z + {g})
+    ti_head: Literal["absolute", "residual", "categorical"] = "residual"
+    # categorical: a region's g^TI = its entry nearest the agent | its "medoid"
+    ti_entry: Literal["nearest", "medoid"] = "nearest"
+    ti_goal_clip: bool = True  # g itself is the TI target when the own trajectory reaches g before s_z
+    te_expectile: float = 0.7
+    # "negative": HIQL's -1 per step over the macro-step; "paper": Eq. 9's {0, 1}
+    te_reward: Literal["negative", "paper"] = "negative"
+    # ablations (Section 4.3, App. G.3)
+    cross_trajectory: bool = True  # False = RD-HRL-CU
+    ti_target: Literal["next-entry", "region-h", "2H"] = "region-h"  # Eq. 10 literally | default | RD-HRL-TRE
+    use_high_policy: bool = True  # False = RD-HRL-HP
+    ti_advantage: Literal["te", "value"] = "te"  # "value" = RD-HRL-TE
+    use_ti: bool = True  # False = RD-HRL-TI
+    # acting (the paper is silent; see algorithms.rdhrl.acting)
+    ti_hold_steps: int | None = None  # keep g^TI up to this many steps; None = H; 0 = re-plan every step
+    ti_reached_steps: float = 5.0  # with ti_hold_steps > 0: re-plan once V says g^TI is this near
+    direct_goal_steps: int | None = 0  # g replaces g^TI when V says g is this near; None = 2H; 0 = never
+
+    def __post_init__(self) -> None:  # a bad combination fails where the config is made (e.g. --set), in one line
+        validate(self)
+
+
+def validate(cfg: RDHRLConfig) -> None:
+    """RD-HRL's own checks (the Literal fields are the engine's): cluster_features' "suite:NAME" form, and
+    the combinations of fields that cannot work."""
+    named_set = cfg.cluster_features.startswith(SUITE_FEATURES) and len(cfg.cluster_features) > len(SUITE_FEATURES)
+    if cfg.cluster_features not in CLUSTER_FEATURES and not named_set:
+        raise HarnessError(
+            f"cluster_features must be {', '.join(map(repr, CLUSTER_FEATURES))} or '{SUITE_FEATURES}NAME' (a feature "
+            f"set the suite declares); got {cfg.cluster_features!r}"
+        )
+    if cfg.ti_head == "categorical" and cfg.ti_target == "2H":
+        raise HarnessError("ti_head='categorical' chooses among regions; ti_target='2H' is not one (use 'residual')")
+    if cfg.ti_advantage == "value" and not cfg.train_value:
+        raise HarnessError("ti_advantage='value' needs train_value=True (there is no V to use)")
+
+
+def profiles(paper: RDHRLConfig) -> dict[str, RDHRLConfig]:
+    """hiql.profiles (cpu: 2x256 nets, batch 128; smoke: tiny), with the TE/TI nets reduced alike."""
+    base = hiql.profiles(paper)
+    return {
+        "paper": base["paper"],
+        "cpu": dataclasses.replace(base["cpu"], te_hidden_dims=(256, 256)),
+        "smoke": dataclasses.replace(base["smoke"], te_hidden_dims=(32, 32), ti_hidden_dims=(32, 32)),
+    }
