@@ -2,10 +2,10 @@
 
 Generated (work on a fresh machine, no download): antmaze-{medium,large,giant,ultra}-{navigate,stitch},
 OGBench's locomaze protocol (suites/locomaze.py) with the ant expert trained here
-(suites/ant_expert.py, shipped in suites/data/ant_expert.npz): 29-dim observations (xy, z, orientation,
-8 joints, 14 velocities), full-observation goals, OGBench's 5 evaluation tasks, success within 0.5.
-A run without `--tasks` uses the D4RL tasks whose files are present, else the generated ones
-(`default_tasks`), and says which in its first line.
+(datagen/ant_expert_sac.py; shipped in suites/data/ant_expert.npz, run by suites/ant_expert.py):
+29-dim observations (xy, z, orientation, 8 joints, 14 velocities), full-observation goals, OGBench's 5
+evaluation tasks, success within 0.5. A run without `--tasks` uses the D4RL tasks whose files are
+present, else the generated ones (`default_tasks`), and says which in its first line.
 
 D4RL: antmaze-{medium,large}-{diverse,play} (Minari) and antmaze-ultra-{diverse,play} (D4RL HDF5).
 
@@ -50,10 +50,6 @@ cell's centre plus uniform[0, 1) plus uniform[0, 0.5) per axis (D4RL's `goal_sam
 from __future__ import annotations
 
 import dataclasses
-import os
-import socket
-import threading
-import urllib.parse
 import urllib.request
 from dataclasses import dataclass
 from pathlib import Path
@@ -67,6 +63,7 @@ from harness.errors import DatasetError, HarnessError
 from harness.paths import atomic_path, data_dir
 from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
 from suites import locomaze
+from suites.downloads import fetch_minari, minari_location, require_network
 from suites.locomaze import ultra_layout
 from suites.settings import SettingsTable, resolve_settings
 
@@ -143,71 +140,7 @@ def parse_task(task: str) -> tuple[str, str]:
     return parts[1], parts[2]
 
 
-# ---------------------------------------------------------------- network (shared by the Minari suites)
-
-
-def _probe(host: str, port: int, timeout: float) -> bool:
-    """True if a TCP connection to host:port opens within `timeout` s (DNS included, bounded by a thread)."""
-    result: list[bool] = []
-
-    def connect() -> None:
-        try:
-            with socket.create_connection((host, port), timeout=timeout):
-                result.append(True)
-        except OSError:
-            result.append(False)
-
-    worker = threading.Thread(target=connect, daemon=True)
-    worker.start()
-    worker.join(timeout + 0.5)
-    return bool(result and result[0])
-
-
-def require_network(url: str, instructions: str, timeout: float = 3.0) -> None:
-    """Raise a one-line DatasetError within ~timeout s if `url`'s host (or the HTTPS proxy) is unreachable.
-
-    Download clients retry for tens of seconds when offline (huggingface_hub: 5 retries with backoff);
-    probing first makes an offline `harness data fetch` fail at once with what to do instead.
-    """
-    target = urllib.parse.urlsplit(url)
-    proxy = os.environ.get("HTTPS_PROXY") or os.environ.get("https_proxy")
-    host, port = target.hostname or "", target.port or 443
-    if proxy:
-        parsed = urllib.parse.urlsplit(proxy if "://" in proxy else f"http://{proxy}")
-        host, port = parsed.hostname or host, parsed.port or 80
-    if not _probe(host, port, timeout):
-        raise DatasetError(f"cannot reach {host}:{port} (no network?); {instructions}")
-
-
-def minari_location() -> Path:
-    return Path(os.environ.get("MINARI_DATASETS_PATH", Path.home() / ".minari" / "datasets")).expanduser()
-
-
-def minari_remote_url() -> str:
-    remote = os.environ.get("MINARI_REMOTE", "hf://farama-minari")
-    return "https://storage.googleapis.com" if remote.startswith("gcp://") else "https://huggingface.co"
-
-
-def fetch_minari(dataset_id: str) -> Path:
-    """`minari.download_dataset`, failing within seconds (one DatasetError line) when offline."""
-    where = minari_location() / dataset_id
-    if (where / "data" / "metadata.json").is_file():
-        return where  # already here: nothing to download
-    instructions = (
-        f"on a machine with network run `minari download {dataset_id}` and copy the folder "
-        f"{dataset_id} to {where} (the folder MINARI_DATASETS_PATH points at)"
-    )
-    require_network(minari_remote_url(), instructions)
-    import minari
-
-    try:
-        minari.download_dataset(dataset_id)
-    except Exception as exc:  # network/remote errors of minari/huggingface_hub: one line, with the fallback
-        message = " ".join(str(exc).split())[:200]
-        raise DatasetError(
-            f"downloading {dataset_id} failed ({type(exc).__name__}: {message}); {instructions}"
-        ) from exc
-    return where
+# ---------------------------------------------------------------- the ultra files' download (Minari's: downloads.py)
 
 
 def fetch_url(url: str, dest: Path, timeout: float = 30.0) -> Path:
@@ -452,17 +385,18 @@ class AntMazeSuite:
         return {**paper_scale_profiles(), "cpu": cpu}
 
     def train_expert(self, name: str, out: Path | None, seed: int, train_steps: int | None) -> str:
-        """`harness data expert ant`: retrain the data-collection ant (suites/ant_expert.py), gate it, ship it."""
-        from suites import ant_expert
+        """`harness data expert ant`: retrain the data-collection ant (datagen/ant_expert_sac.py), gate it, ship it."""
+        from datagen import ant_expert_sac
+        from suites.ant_expert import ant_expert_path
 
-        cfg = ant_expert.SACConfig() if train_steps is None else ant_expert.SACConfig(train_steps=train_steps)
-        card = ant_expert.retrain(out, seed=seed, cfg=cfg)
+        cfg = ant_expert_sac.SACConfig() if train_steps is None else ant_expert_sac.SACConfig(train_steps=train_steps)
+        card = ant_expert_sac.retrain(out, seed=seed, cfg=cfg)
         final = card["training"]["shipped_directional"]
         return (
             f"ant expert (snapshot at {final['env_steps']} env steps): directional return "
             f"{final['return_mean']:.1f} +- {final['return_std']:.1f} over {final['episodes']} episodes; "
             f"oracle-driven success {card['quality_gate']['oracle_success']}; "
-            f"wrote {out or locomaze.ant_expert_path()}"
+            f"wrote {out or ant_expert_path()}"
         )
 
     def default_tasks(self) -> tuple[tuple[str, ...], str]:
@@ -471,7 +405,9 @@ class AntMazeSuite:
         if present:
             return present, f"antmaze: D4RL files found for {', '.join(present)}; running those (the paper's data)"
 
-        expert = locomaze.ant_expert_path()
+        from suites.ant_expert import ant_expert_path  # here, not at the top: it imports jax
+
+        expert = ant_expert_path()
         walker = f"the ant expert {expert}" if expert.is_file() else "an ant expert (none yet)"
         return GENERATED.tasks, (
             "antmaze: no D4RL files here; running the OGBench-protocol tasks generated offline with "
@@ -483,7 +419,9 @@ class AntMazeSuite:
 
     def dataset(self, task: str, profile: str) -> GoalDataset:
         if GENERATED.owns(task):
-            return with_expert_digest(GENERATED.generate(task, profile), locomaze.ant_expert_path())
+            from suites.ant_expert import ant_expert_path
+
+            return with_expert_digest(GENERATED.generate(task, profile), ant_expert_path())
         maze, kind = parse_task(task)
         meta = {
             "suite": self.name,

@@ -143,7 +143,7 @@ class KitchenSuite:
         )
 
     def fetch(self, task: str) -> Path:
-        from suites.antmaze import fetch_minari
+        from suites.downloads import fetch_minari
 
         parse_task(task)
         return fetch_minari(MINARI_IDS[task])

@@ -197,18 +197,12 @@ def oracle_direction(env: Any, oracle: MazeOracle, final_goal: bool = False) -> 
     return direction / (np.linalg.norm(direction) + 1e-6)
 
 
-def ant_expert_path() -> Path:
-    """The expert generation uses: $HARNESS_ANT_EXPERT if set (your own, or a test's), else the shipped one."""
-    override = os.environ.get("HARNESS_ANT_EXPERT")
-    return Path(override) if override else Path(str(files("suites").joinpath("data/ant_expert.npz")))
-
-
 Controller = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (observation, oracle direction) -> action
 
 
 @cache
 def _shipped_ant_expert() -> Any:
-    from suites.ant_expert import ExpertPolicy
+    from suites.ant_expert import ExpertPolicy  # here, not at the top: it imports jax, which the point mass never needs
 
     return ExpertPolicy()
 

@@ -134,7 +134,7 @@ class OGBenchSuite:
         return data
 
     def fetch(self, task: str) -> Path:
-        from suites.antmaze import require_network
+        from suites.downloads import require_network
 
         _check_task(task)
         path = dataset_path(task)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from flax.traverse_util import flatten_dict
 
+from datagen import ant_expert_sac
 from harness.data.dataset import file_digest, fingerprint
 from harness.data.loaders import load_ogbench_npz
 from suites import ant_expert, locomaze
@@ -20,7 +21,7 @@ from tests.test_grid import harness
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning", "ignore::DeprecationWarning")
 
 
-SHIPPED = locomaze.ant_expert_path()
+SHIPPED = ant_expert.ant_expert_path()
 needs_shipped = pytest.mark.skipif(
     not SHIPPED.is_file(), reason="no ant expert shipped yet (reports/antmaze-expert.md)"
 )
@@ -33,8 +34,8 @@ def expert(tmp_path_factory: pytest.TempPathFactory) -> Path:
     if SHIPPED.is_file():
         return SHIPPED
     path = tmp_path_factory.mktemp("expert") / "untrained.npz"
-    config = ant_expert.SACConfig()
-    ant_expert.save_expert(path, ant_expert.init_state(0, config).params["actor"], {"config": asdict(config)})
+    config = ant_expert_sac.SACConfig()
+    ant_expert_sac.save_expert(path, ant_expert_sac.init_state(0, config).params["actor"], {"config": asdict(config)})
     return path
 
 
@@ -61,7 +62,7 @@ def generated_home(tmp_path_factory: pytest.TempPathFactory, expert: Path) -> Pa
 
 
 def _displacement(expert: ant_expert.ExpertPolicy, direction: np.ndarray, steps: int = 100) -> np.ndarray:
-    env = ant_expert.make_online_env(seed=3)
+    env = ant_expert_sac.make_online_env(seed=3)
     ob, _ = env.reset(seed=3)
     start = env.unwrapped.data.qpos[:2].copy()
     for _ in range(steps):
@@ -90,7 +91,7 @@ def test_shipped_expert_card_records_how_it_was_made() -> None:
     assert str(selection["chosen_env_steps"]) in selection["screening_success"]
     assert selection["chosen_env_steps"] == card["training"]["shipped_directional"]["env_steps"]
     gate = card["quality_gate"]["oracle_success"]
-    assert set(gate) == {"medium", "large"} and min(gate.values()) >= ant_expert.GATE_THRESHOLD
+    assert set(gate) == {"medium", "large"} and min(gate.values()) >= ant_expert_sac.GATE_THRESHOLD
 
 
 def test_generation_is_deterministic_and_worker_independent(offline: Path) -> None:
@@ -216,11 +217,11 @@ def test_oracle_gate_measures_a_controller() -> None:
 
 
 def test_sac_trains_a_few_fused_steps() -> None:
-    cfg = ant_expert.SACConfig(train_steps=96, seed_steps=32, num_envs=4, final_eval_episodes=2)
-    params, figures = ant_expert.train(cfg, seed=0, log=lambda _: None)
+    cfg = ant_expert_sac.SACConfig(train_steps=96, seed_steps=32, num_envs=4, final_eval_episodes=2)
+    params, figures = ant_expert_sac.train(cfg, seed=0, log=lambda _: None)
     assert figures["updates"] == (96 - 32) + 4 and figures["evaluations"][-1]["episodes"] == 2
     trained = flatten_dict(params, sep="/")
-    start = flatten_dict(jax.device_get(ant_expert.init_state(0, cfg).params["actor"]), sep="/")  # train's start
+    start = flatten_dict(jax.device_get(ant_expert_sac.init_state(0, cfg).params["actor"]), sep="/")  # train's start
     assert trained.keys() == start.keys() and all(np.isfinite(np.asarray(v)).all() for v in trained.values())
     moved = {k: float(np.abs(np.asarray(trained[k]) - np.asarray(v)).max()) for k, v in start.items()}
     assert all(m > 1e-4 for m in moved.values()), moved  # 68 Adam updates at lr 1e-4 move every actor weight
@@ -232,20 +233,20 @@ def test_retrain_ships_the_best_screened_snapshot(tmp_path: Path, monkeypatch: p
 
     def fake_rate(loco: str, maze: str, act: object, episodes_per_task: int = 10, seed: int = 0) -> float:
         calls.append((maze, episodes_per_task, seed))
-        screened = sum(1 for call in calls if call[2] == ant_expert.SCREEN_SEED)
-        return {1: 0.5, 2: 0.95, 3: 0.95, 4: 0.6}[screened] if seed == ant_expert.SCREEN_SEED else 0.92
+        screened = sum(1 for call in calls if call[2] == ant_expert_sac.SCREEN_SEED)
+        return {1: 0.5, 2: 0.95, 3: 0.95, 4: 0.6}[screened] if seed == ant_expert_sac.SCREEN_SEED else 0.92
 
     monkeypatch.setattr(locomaze, "oracle_success_rate", fake_rate)
-    cfg = ant_expert.SACConfig(
+    cfg = ant_expert_sac.SACConfig(
         train_steps=96, seed_steps=32, num_envs=4, eval_every=12, eval_episodes=1, final_eval_episodes=1
     )
-    card = ant_expert.retrain(tmp_path / "ant.npz", seed=0, cfg=cfg, log=lambda _: None)
+    card = ant_expert_sac.retrain(tmp_path / "ant.npz", seed=0, cfg=cfg, log=lambda _: None)
     selection = card["training"]["selection"]  # evaluations every 12 steps; candidates from 0.6 x 96 on
     assert selection["screening_success"] == {"60": 0.5, "72": 0.95, "84": 0.95, "96": 0.6}
     assert selection["chosen_env_steps"] == 84  # the best; of a tie, the later snapshot
     assert card["quality_gate"]["oracle_success"] == {"medium": 0.92, "large": 0.92}
     assert card["command"] == "harness data expert ant --seed 0 --steps 96"
-    assert {seed for _, _, seed in calls} == {0, ant_expert.SCREEN_SEED}
+    assert {seed for _, _, seed in calls} == {0, ant_expert_sac.SCREEN_SEED}
     assert (tmp_path / "ant.npz").is_file() and not (tmp_path / "ant-rejected.npz").exists()
 
 
