@@ -207,7 +207,7 @@ def test_tre_clusters_on_the_suite_feature_set(smoke) -> None:  # noqa: ANN001
     assert prepared.info["cluster_dims"] == [19, 20, 21] and prepared.info["n_regions"] > 0
     with pytest.raises(HarnessError, match="declares no feature set 'hands' \\(it declares: arm, objects, task\\)"):
         rdhrl.cluster_dims(smoke, dataclasses.replace(cfg, cluster_features="suite:hands"))
-    with pytest.raises(HarnessError, match="or suite:NAME"):
+    with pytest.raises(HarnessError, match="or 'suite:NAME'"):
         dataclasses.replace(cfg, cluster_features="suite:")
 
 
