@@ -6,9 +6,9 @@ import argparse
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from harness.errors import HarnessError
 
@@ -102,8 +102,8 @@ def data_view(args: argparse.Namespace, suite: Suite) -> str:
     makes of the task's data, with the config training would use: the suite's per-task settings, then the
     `--set FIELD=VALUE` overrides, read as `harness run --set ALGO.FIELD=VALUE` reads them. The algorithm and its
     config are checked before the dataset is made."""
-    from harness.cell import prepare, resolve_config
-    from harness.grid import expand_cells
+    from harness.cell import prepare
+    from harness.grid import expand_cells, resolve_configs
     from harness.registry import algorithms, get_algorithm
 
     algo = get_algorithm(args.algo)
@@ -115,9 +115,10 @@ def data_view(args: argparse.Namespace, suite: Suite) -> str:
         )
     sets = [f"{args.algo}.{item}" for item in args.set or []]
     cells = expand_cells(suite.name, [args.task], [args.algo], [0], args.profile, sets)
+    configs = resolve_configs(cells)
     if len(cells) > 1:
         raise HarnessError("`harness data view` draws one config: give each --set FIELD one value")
-    config = resolve_config(cells[0])
+    config = configs[cells[0].cell_id]
     dataset = suite.dataset(args.task, args.profile)
     return algo.report_prepared(dataset, prepare(algo, dataset, config), config, Path(args.out))
 
@@ -129,23 +130,23 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
     return 0
 
 
-def dry_run_lines(cells: Sequence[Cell], args: argparse.Namespace) -> str:
+def dry_run_lines(cells: Sequence[Cell], configs: Mapping[str, Any], args: argparse.Namespace) -> str:
     """The grid's price first (`harness.cost`), then one line per cell: its id, predicted minutes, budget
     and every field of its resolved config (what would run)."""
     import dataclasses
     import json
 
-    from harness.cell import budget_for, resolve_config
+    from harness.cell import budget_for
     from harness.grid import GridOptions, plan_for
 
     budgets = {c.cell_id: budget_for(c, args.steps, args.eval_every, args.eval_episodes) for c in cells}
     opts = GridOptions(out=Path("."), address=args.address, cpus=args.cpus, gpus=args.gpus)
-    plan = plan_for(cells, budgets, opts, {})
+    plan = plan_for(cells, configs, budgets, opts, {})
     costs = plan.costs()
     lines = plan.lines(args.gpus)
     for cell in cells:
         budget = json.dumps(dataclasses.asdict(budgets[cell.cell_id]))
-        config = json.dumps(dataclasses.asdict(resolve_config(cell)), default=str)
+        config = json.dumps(dataclasses.asdict(configs[cell.cell_id]), default=str)
         lines.append(
             f"{cell.cell_id}  about {costs[cell.cell_id].total_s / 60:.0f} min  budget {budget}  config {config}"
         )
@@ -153,7 +154,7 @@ def dry_run_lines(cells: Sequence[Cell], args: argparse.Namespace) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from harness.grid import GridOptions, expand_cells, run_grid, validate
+    from harness.grid import GridOptions, expand_cells, resolve_configs, run_grid, validate
 
     if args.seed_list:
         seeds = [int(s) for s in _csv(args.seed_list)]
@@ -171,8 +172,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         if note:
             print(note, flush=True)
     cells = expand_cells(args.suite, tasks, algos, seeds, args.profile, args.set or [])
+    configs = resolve_configs(cells)  # once, for the whole run: a bad --set value fails here in one line
     if args.dry_run:
-        print(dry_run_lines(cells, args))
+        print(dry_run_lines(cells, configs, args))
         return 0
     out = Path(args.out or f"runs/{args.suite}-{time.strftime('%Y%m%d-%H%M%S')}")
     opts = GridOptions(
@@ -188,7 +190,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         seed_group=args.seed_group,
         take_over=args.take_over,
     )
-    return run_grid(cells, opts, sys.argv[1:])
+    return run_grid(cells, configs, opts, sys.argv[1:])
 
 
 def report_options(args: argparse.Namespace) -> ReportOptions:

@@ -34,7 +34,7 @@ from harness.environment import lock_status
 from harness.errors import HarnessError
 from harness.hold import hold_run_dir
 from harness.plugin import Algorithm
-from harness.registry import check_algorithm_names, get_algorithm, get_suite
+from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore, data_hashes, manifest_records
 from harness.suite import default_tasks
 
@@ -89,24 +89,29 @@ def expand_cells(
     profile: str,
     sets: Sequence[str] = (),
 ) -> list[Cell]:
-    """All cells of the grid, each config override combination validated up front."""
+    """All cells of the grid, in grid order (a malformed --set fails here; `resolve_configs` checks the rest)."""
     axes = parse_sets(sets, algos)
     cells = []
     for task, algo in itertools.product(tasks, algos):
         keys = [k for k, _ in axes[algo]]
         for combo in itertools.product(*[v for _, v in axes[algo]]):
             overrides = tuple(zip(keys, combo))
-            for seed in seeds:
-                cell = Cell(suite, task, algo, seed, profile, overrides)
-                resolve_config(cell)  # unknown field / bad value: one line, before anything runs
-                cells.append(cell)
+            cells.extend(Cell(suite, task, algo, seed, profile, overrides) for seed in seeds)
     return cells
 
 
+def resolve_configs(cells: Sequence[Cell]) -> dict[str, Any]:
+    """Each cell's resolved config (`harness.cell.resolve_config`) by cell id, made once for the driver's every
+    use (a cell's Ray task resolves its own where it runs): an unknown field or bad value fails here, in one
+    line, before anything runs."""
+    return {c.cell_id: resolve_config(c) for c in cells}
+
+
 def validate(suite_name: str, tasks: Sequence[str] | None, algos: Sequence[str], profile: str) -> list[str]:
-    """The tasks to run; HarnessError for an unknown suite, algorithm, profile or task. Loads no algorithm."""
+    """The tasks to run; HarnessError for an unknown suite, algorithm, profile or task."""
     suite = get_suite(suite_name)
-    check_algorithm_names(list(algos))
+    for name in algos:
+        get_algorithm(name)  # an unknown name: one line with the valid choices
     if profile not in suite.profiles:
         raise HarnessError(f"unknown profile {profile!r} for suite {suite_name}; valid: {', '.join(suite.profiles)}")
     chosen = list(tasks) if tasks else list(default_tasks(suite)[0])
@@ -143,7 +148,9 @@ def git_revision(root: Path = Path(__file__).resolve().parent.parent) -> str:
         return "unknown"
 
 
-def manifest(cells: Sequence[Cell], budgets: dict[str, Budget], argv: Sequence[str]) -> dict[str, Any]:
+def manifest(
+    cells: Sequence[Cell], configs: Mapping[str, Any], budgets: Mapping[str, Budget], argv: Sequence[str]
+) -> dict[str, Any]:
     """The run's record: command, revision, versions (and whether they are the locked set), machine, and
     each cell's resolved config and budget (`with_data` adds the data each cell trains on)."""
     return {
@@ -154,7 +161,7 @@ def manifest(cells: Sequence[Cell], budgets: dict[str, Budget], argv: Sequence[s
         "lock": lock_status(),
         "machine": {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()},
         "cells": {
-            c.cell_id: {"cell": asdict(c), "config": asdict(resolve_config(c)), "budget": asdict(budgets[c.cell_id])}
+            c.cell_id: {"cell": asdict(c), "config": asdict(configs[c.cell_id]), "budget": asdict(budgets[c.cell_id])}
             for c in cells
         },
     }
@@ -286,40 +293,51 @@ def local_ray(opts: GridOptions, needed: bool) -> Iterator[None]:
 
 
 def plan_for(
-    cells: Sequence[Cell], budgets: Mapping[str, Budget], opts: GridOptions, resources: Mapping[str, float]
+    cells: Sequence[Cell],
+    configs: Mapping[str, Any],
+    budgets: Mapping[str, Budget],
+    opts: GridOptions,
+    resources: Mapping[str, float],
 ) -> Plan:
     """The cost model's plan of `cells`: this machine's rates, and as many cells at a time as the Ray
     cluster's `resources` (this machine's CPUs where none are given) hold at the cells' CPUs or GPUs."""
     per, kind = (opts.gpus, "GPU") if opts.gpus > 0 else (opts.cpus, "CPU")
     total = resources.get(kind) if resources else (os.cpu_count() if kind == "CPU" else None)
     where = f"on the Ray cluster at {opts.address}" if opts.address else "on this machine"
-    sizes = {c.cell_id: size_factor(resolve_config(c)) for c in cells}
+    sizes = {c.cell_id: size_factor(configs[c.cell_id]) for c in cells}
     return Plan(cells, budgets, sizes, load_rates(), slots_for(per, total), where)
 
 
-def run_grid(cells: Sequence[Cell], opts: GridOptions, argv: Sequence[str]) -> int:
-    """Run every unfinished cell; return 0 if all finished, 1 if any failed. Holds `opts.out` meanwhile.
+def run_grid(cells: Sequence[Cell], configs: Mapping[str, Any], opts: GridOptions, argv: Sequence[str]) -> int:
+    """Run every unfinished cell with its config (`resolve_configs`); return 0 if all finished, 1 if any failed.
+    Holds `opts.out` meanwhile.
 
     The hold comes first: a second driver is refused before it starts anything."""
     store = ResultsStore(opts.out)
     with hold_run_dir(store.root, " ".join(["harness", *argv]), opts.take_over):
         todo = [c for c in cells if not store.is_done(c)]
         with local_ray(opts, needed=bool(todo)):
-            return _drive(cells, todo, store, opts, argv)
+            return _drive(cells, configs, todo, store, opts, argv)
 
 
-def _drive(cells: Sequence[Cell], todo: list[Cell], store: ResultsStore, opts: GridOptions, argv: Sequence[str]) -> int:
+def _drive(
+    cells: Sequence[Cell],
+    configs: Mapping[str, Any],
+    todo: list[Cell],
+    store: ResultsStore,
+    opts: GridOptions,
+    argv: Sequence[str],
+) -> int:
     import ray
 
     from harness.progress import GridProgress
 
     size, why = seed_group_size(opts.seed_group, opts.gpus, len({c.seed for c in cells}))
     budgets = {c.cell_id: budget_for(c, opts.train_steps, opts.eval_every, opts.eval_episodes) for c in cells}
-    # resolves every cell's config: an unknown field or bad value fails here, in one line, before anything is written
-    record = {**manifest(cells, budgets, argv), "seed_group": size}  # K: numbers match across K to rounding
+    record = {**manifest(cells, configs, budgets, argv), "seed_group": size}  # K: numbers match across K to rounding
     check_resumable(store, record)
     groups = seed_groups(todo, size)
-    plan = plan_for(todo, budgets, opts, ray.cluster_resources() if todo else {})
+    plan = plan_for(todo, configs, budgets, opts, ray.cluster_resources() if todo else {})
     for line in plan.lines(opts.gpus, store.root):
         print(line, file=sys.stderr, flush=True)
     print(
@@ -336,7 +354,6 @@ def _drive(cells: Sequence[Cell], todo: list[Cell], store: ResultsStore, opts: G
         view.finish()
         return 0
     datasets = {task: ray.put(data) for task, data in local.items()}
-    configs = {c.cell_id: resolve_config(c) for c in todo}  # each cell resolved once here
     keys = {c.cell_id: prepare_key(c.task, get_algorithm(c.algo), configs[c.cell_id]) for c in todo}
     prepared: dict[str, Any] = {}
     for c in todo:  # once per distinct (task, prepare, fields it reads)

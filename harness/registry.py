@@ -47,17 +47,6 @@ def _lookup(group: str, kind: str, name: str) -> Any:
     return plugins[name]
 
 
-def check_algorithm_names(names: list[str]) -> None:
-    """Raise HarnessError for a name no algorithm plugin is registered under, without loading any:
-    `harness run` checks its --algos before it starts Ray, and loading a plugin may start JAX's threads
-    (which must not run while Ray forks its processes)."""
-    found = [*entry_points(group=ALGORITHM_GROUP), *_extra_entry_points(ALGORITHM_GROUP)]
-    registered = sorted({ep.name for ep in found})
-    for name in names:
-        if name not in registered:
-            raise _unknown("algorithm", name, registered)
-
-
 def algorithms() -> dict[str, Any]:
     return _plugins(ALGORITHM_GROUP)
 

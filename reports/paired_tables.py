@@ -7,6 +7,9 @@ Prints Markdown: the runs' provenance; for the final evaluation and for the mean
 each (task, seed)'s score per arm, then per task each arm's mean ± std and each pair's paired
 difference with its 95 % CI and p (paired t-test); each evaluation goal's success at the end; the
 learning curves. Only finished cells are scored; unfinished ones are counted.
+
+reports/make-hiql-target.sh calls `document` and `tables` itself: its arms are the dirs its rows come from, not
+configs, so it keys its rows before the tables are drawn.
 """
 
 from __future__ import annotations
@@ -19,20 +22,23 @@ from pathlib import Path
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from harness.report import final_scores, paired_comparison  # noqa: E402
-from harness.report.columns import column_key  # noqa: E402
+from harness.report import POOLED, final_scores, paired_comparison  # noqa: E402
+from harness.report.columns import with_keys  # noqa: E402
 from harness.report.provenance import provenance  # noqa: E402
 from harness.results import load_results  # noqa: E402
+
+
+def present(dirs: Sequence[str]) -> list[str]:
+    """The run dirs of `dirs` (`DIR` or `DIR:algo,...`) that have rows so far."""
+    return [d for d in dirs if (Path(d.split(":")[0]) / "rows").is_dir()]
 
 
 def keyed_rows(dirs: Sequence[str], tasks: Sequence[str], arms: Sequence[str]) -> pd.DataFrame:
     """The rows of `dirs` (those that exist) on `tasks`, with their column key, of the arms asked for. Each dir
     is read on its own, so a cell re-run in a second dir (to prove a committed seed reproduces) is allowed
     and counts once (`without_reruns`)."""
-    present = [d for d in dirs if (Path(d.split(":")[0]) / "rows").is_dir()]
-    rows = pd.concat([load_results([d]) for d in present], ignore_index=True)
-    rows = rows[rows["task"].isin(tasks)]
-    rows = rows.assign(key=[column_key(a, o) for a, o in zip(rows["algo"], rows["overrides"])])
+    rows = pd.concat([load_results([d]) for d in present(dirs)], ignore_index=True)
+    rows = with_keys(rows[rows["task"].isin(tasks)])
     return without_reruns(rows[rows["key"].isin(arms)])
 
 
@@ -49,13 +55,16 @@ def without_reruns(rows: pd.DataFrame) -> pd.DataFrame:
     return rows.drop_duplicates(ident, keep="first")
 
 
-def _score_lines(scores: pd.DataFrame, arms: dict[str, str], pairs: Sequence[tuple[str, str]]) -> list[str]:
+def _score_lines(
+    scores: pd.DataFrame, arms: dict[str, str], pairs: Sequence[tuple[str, str]], pooled: bool
+) -> list[str]:
     out = ["| task | seed | " + " | ".join(arms.values()) + " |", "|---|---:|" + "---:|" * len(arms)]
     wide = scores.pivot_table(index=["task", "seed"], columns="key", values="score").reindex(columns=list(arms))
     out += [f"| {t} | {s} | " + " | ".join(_num(v) for v in r) + " |" for (t, s), r in wide.iterrows()]
     out += ["", "| task | " + " | ".join(f"{lab} (mean ± std, n)" for lab in arms.values()) + " |"]
     out += ["|---|" + "---:|" * len(arms)]
-    for task, part in scores.groupby("task"):
+    parts = [*scores.groupby("task"), *([(POOLED, scores)] if pooled and scores["task"].nunique() > 1 else [])]
+    for task, part in parts:
         stats = [part.loc[part["key"] == k, "score"].agg(["mean", "std", "count"]) for k in arms]
         out.append(
             f"| {task} | "
@@ -77,16 +86,23 @@ def _num(value: float) -> str:
     return "–" if pd.isna(value) else f"{value:.1f}"
 
 
-def tables(rows: pd.DataFrame, arms: dict[str, str], pairs: Sequence[tuple[str, str]], tasks: Sequence[str]) -> str:
+def tables(
+    rows: pd.DataFrame,
+    arms: dict[str, str],
+    pairs: Sequence[tuple[str, str]],
+    tasks: Sequence[str],
+    pooled: bool = False,
+) -> str:
+    """The score, goal and curve tables of `rows` (with their `key`); `pooled`: each arm's mean ± std over every
+    task too, beside the pooled pairs' line (fit where the arms ran the same tasks and seeds)."""
     out = []
     for mode, title in (("final", "the final evaluation"), ("mean", "the mean over the evaluations")):
-        scores = final_scores(rows.drop(columns="key"), mode)
-        scores = scores.assign(key=[column_key(a, o) for a, o in zip(scores["algo"], scores["overrides"])])
+        scores = with_keys(final_scores(rows.drop(columns="key"), mode))
         unfinished = scores[~scores["finished"].astype(bool)]
         out += [f"\n## Scored by {title}\n"]
         if len(unfinished):
             out += [f"Unfinished cells left out: {len(unfinished)} ({', '.join(sorted(set(unfinished['key'])))}).\n"]
-        out += _score_lines(scores[scores["finished"].astype(bool)], arms, pairs)
+        out += _score_lines(scores[scores["finished"].astype(bool)], arms, pairs, pooled)
     final = rows[rows["final"].astype(bool)]
     goals = sorted(c for c in rows.columns if c.startswith("task/"))
     out += ["\n## Per evaluation goal at the final evaluation (mean success over seeds, %)\n"]
@@ -110,6 +126,13 @@ def tables(rows: pd.DataFrame, arms: dict[str, str], pairs: Sequence[tuple[str, 
     return "\n".join(out)
 
 
+def document(title: str, note: str, dirs: Sequence[str], body: str) -> str:
+    """The whole Markdown: the title, the note, the provenance of `dirs` (those with rows), then `body` (`tables`)."""
+    runs = "\n".join(f"- {line}" for line in provenance(present(dirs)))
+    head = f"# {title}\n\n" + (note + "\n" if note else "") + "Runs (command, profile, revision, versions):\n\n"
+    return head + runs + "\n" + body
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("dirs", nargs="+")
@@ -124,12 +147,7 @@ def main() -> None:
     pairs = [tuple(by_label[x] for x in pair.split(",")) for pair in args.pair]
     tasks = args.tasks.split(",")
     rows = keyed_rows(args.dirs, tasks, list(arms))
-    print(f"# {args.title}\n")
-    print(args.note + "\n" if args.note else "", end="")
-    print("Runs (command, profile, revision, versions):\n")
-    present = [d for d in args.dirs if (Path(d.split(":")[0]) / "rows").is_dir()]
-    print("\n".join(f"- {line}" for line in provenance(present)))
-    print(tables(rows, arms, pairs, tasks))
+    print(document(args.title, args.note, args.dirs, tables(rows, arms, pairs, tasks)))
 
 
 if __name__ == "__main__":

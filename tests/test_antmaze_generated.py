@@ -140,7 +140,7 @@ def test_tasks_work_offline_and_the_run_says_which(
     }
     assert A.SUITE.tasks == A.D4RL_TASKS + A.GENERATED.tasks
     seen: list = []
-    monkeypatch.setattr(harness.grid, "run_grid", lambda cells, opts, argv: seen.extend(cells) or 0)
+    monkeypatch.setattr(harness.grid, "run_grid", lambda cells, configs, opts, argv: seen.extend(cells) or 0)
     assert (
         cli.main(
             [
