@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.test_grid import SMOKE, harness
+from tests.test_grid import harness
 
 
 def test_list_shows_every_builtin_with_a_description() -> None:
@@ -20,26 +20,14 @@ def test_list_shows_every_builtin_with_a_description() -> None:
     assert "pointmaze-ultra-stitch" in tasks and len(tasks.splitlines()) == 8
 
 
-def test_example_plugin_is_listed_and_trains_a_smoke_cell(tmp_path: Path, session_home: Path) -> None:
+def test_the_installed_example_plugin_is_listed() -> None:
+    """./setup.sh installs examples/torch_gcbc, whose entry point registers it; its smoke cell trains beside
+    HIQL's in test_report_columns.py (there registered through HARNESS_PLUGINS, the same Algorithm object)."""
     from harness.registry import algorithms
 
     if "torch-gcbc" not in algorithms():
         pytest.skip("examples/torch_gcbc is not installed (./setup.sh installs it)")
     assert "torch-gcbc" in harness("list", "algorithms").stdout
-    proc = harness(
-        "run",
-        "--tasks",
-        "pointmaze-medium-navigate",
-        "--algos",
-        "torch-gcbc",
-        "--seeds",
-        "1",
-        "--out",
-        str(tmp_path / "run"),
-        *SMOKE,
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert len(list((tmp_path / "run" / "rows").glob("*/*.json"))) == 2
 
 
 def test_data_commands(tmp_path: Path, session_home: Path) -> None:
@@ -125,13 +113,9 @@ def test_data_view_bad_input_is_one_line_before_any_data(
     assert not (tmp_path / "data").exists()  # refused before the dataset was made
 
 
-def test_rollouts_draws_a_smoke_checkpoint(tmp_path: Path, session_home: Path) -> None:
+def test_rollouts_draws_a_smoke_checkpoint(plugin_beside_hiql_and_rdhrl: Path, tmp_path: Path) -> None:
     """`harness rollouts` replays a saved cell's evaluation episodes with its g^TI drawn over time."""
-    out = tmp_path / "run"
-    proc = harness(
-        "run", "--tasks", "pointmaze-medium-navigate", "--algos", "rdhrl", "--seeds", "1", "--out", str(out), *SMOKE
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = plugin_beside_hiql_and_rdhrl
     cell = "pointmaze-medium-navigate__rdhrl__seed0"
     assert sorted(p.name for p in (out / "checkpoints" / cell).iterdir()) == ["step-100.pkl", "step-200.pkl"]
     fig = tmp_path / "rollouts.png"

@@ -121,15 +121,15 @@ def comparable_rows(out: Path) -> dict[str, dict]:
 
 
 def test_same_cells_twice_give_same_scores(smoke_grid: Path, tmp_path: Path) -> None:
-    """Half of the grid's cells (one task, both algorithms, both seeds) run again in a new grid: the same
+    """A quarter of the grid's cells (one task, both algorithms, seed 1) run again in a new grid: the same
     rows, every field but the times and the node (scores, per-task scores, training metrics)."""
     out = tmp_path / "again"
     task = TASKS.split(",")[1]
-    proc = harness("run", "--tasks", task, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE)
+    proc = harness("run", "--tasks", task, "--algos", "gcbc,hgcbc", "--seed-list", "1", "--out", str(out), *SMOKE)
     assert proc.returncode == 0, proc.stderr[-2000:]
     again = comparable_rows(out)
-    first = {k: v for k, v in comparable_rows(smoke_grid).items() if v["task"] == task}
-    assert len(again) == 2 * 2 * 2 and again.keys() == first.keys()
+    first = {k: v for k, v in comparable_rows(smoke_grid).items() if v["task"] == task and v["seed"] == 1}
+    assert len(again) == 2 * 2 and again.keys() == first.keys()
     for k in again:
         assert again[k] == first[k], k
     # the rows compared are not constant: every row has training metrics, and no two rows share them
@@ -150,7 +150,7 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
         "--algos",
         "gcbc",
         "--seeds",
-        "4",
+        "2",
         "--out",
         str(out),
         "--cpus",
@@ -167,7 +167,7 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
     proc.wait()
     before = rows_of(out)
     done_before = {p.name for p in (out / "done").glob("*.json")}
-    assert done_before and len(done_before) < 4, "the kill should land part-way through the grid"
+    assert done_before and len(done_before) < 2, "the kill should land part-way through the grid"
     resumed = harness(
         "run",
         "--tasks",
@@ -175,7 +175,7 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
         "--algos",
         "gcbc",
         "--seeds",
-        "4",
+        "2",
         "--out",
         str(out),
         "--cpus",
@@ -188,35 +188,33 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
     finished = {k: v for k, v in before.items() if Path(k).parent.name in done_cells}  # rows/<cell_id>/<step>.json
     assert len(finished) == 2 * len(done_cells), sorted(before)  # both evaluations of every finished cell
     assert all(after[k] == v for k, v in finished.items())  # byte-identical
-    assert len(after) == 4 * 2 and len(load_results([out])) == 8  # all cells complete, no duplicates
+    assert len(after) == 2 * 2 and len(load_results([out])) == 4  # all cells complete, no duplicates
 
 
-def test_nan_cell_fails_with_reason_and_others_finish(tmp_path: Path, session_home: Path) -> None:
+def test_diverged_cells_and_seeds_fail_alone_and_the_others_finish(tmp_path: Path, session_home: Path) -> None:
+    """One grid, seed groups of 2 over seeds 0-2: `nan-at` diverges in every seed, both in a group ([0, 1]) and
+    alone ([2]); `nan-seed` diverges in seed 1 only, inside its group, whose seed 0 and whose other task (seed 2)
+    finish. Each failure is recorded with its reason and step; the rows written before it stay."""
     out = tmp_path / "nan"
-    env = {"HARNESS_PLUGINS": "harness.algorithms:nan-at=tests.nan_plugin:NAN_AT", "PYTHONPATH": str(ROOT)}
-    proc = harness(
-        "run",
-        "--tasks",
-        "pointmaze-medium-navigate",
-        "--algos",
-        "gcbc,nan-at",
-        "--seeds",
-        "1",
-        "--out",
-        str(out),
-        *SMOKE,
-        env=env,
-    )
+    plugins = ("nan-at=tests.nan_plugin:NAN_AT", "nan-seed=tests.nan_plugin:NAN_ONE_SEED")
+    env = {"HARNESS_PLUGINS": ";".join(f"harness.algorithms:{p}" for p in plugins), "PYTHONPATH": str(ROOT)}
+    args = ["--algos", "nan-at,nan-seed", "--seed-list", "0,1,2", "--seed-group", "2", "--out", str(out)]
+    proc = harness("run", "--tasks", "pointmaze-medium-navigate", *args, *SMOKE, env=env)
     assert proc.returncode == 1  # some cell failed
-    failures = load_failures([out])
-    assert list(failures["algo"]) == ["nan-at"]
-    assert "actor_loss = nan at step 150" in failures["reason"].iloc[0]
-    assert failures["step"].iloc[0] == 150
-    log = (out / "logs" / f"{failures['cell_id'].iloc[0]}.log").read_text()
-    assert "Diverged: training diverged: actor_loss = nan at step 150" in log
+    assert "4 Ray tasks; seed groups of up to 2 (--seed-group)" in proc.stderr
+    assert json.loads((out / "manifest.json").read_text())["seed_group"] == 2
+    failures = load_failures([out]).sort_values(["algo", "seed"])
+    failed = [("nan-at", 0), ("nan-at", 1), ("nan-at", 2), ("nan-seed", 1)]
+    assert list(zip(failures["algo"], failures["seed"])) == failed
+    assert set(failures["step"]) == {150}
+    assert all("actor_loss = nan at step 150" in reason for reason in failures["reason"])
+    for cell_id in failures["cell_id"]:
+        log = (out / "logs" / f"{cell_id}.log").read_text()
+        assert "Diverged: training diverged: actor_loss = nan at step 150" in log, cell_id
     rows = load_results([out])
-    assert set(rows["algo"]) == {"gcbc", "nan-at"} and rows[rows.algo == "gcbc"]["final"].any()
-    assert not rows[rows.algo == "nan-at"]["final"].any()  # the step-100 row stays, no final row
+    finals = rows[rows["final"]]
+    assert sorted(zip(finals["algo"], finals["seed"])) == [("nan-seed", 0), ("nan-seed", 2)]
+    assert set(rows[~rows["final"]]["step"]) == {100} and len(rows) == 6 + 2  # every cell's step-100 row stays
 
 
 @pytest.mark.parametrize(

@@ -16,7 +16,7 @@ from harness.plugin import REQUIRED_PROFILES
 from harness.registry import algorithms
 from harness.report import ReportOptions
 from harness.results import Cell, ResultsStore, Row
-from tests.test_grid import ROOT, SMOKE, harness
+from tests.test_grid import ROOT, harness
 from tests.test_report import MEDIUM, build_store
 
 # The example plugin, unpackaged: its source folder on PYTHONPATH, registered through HARNESS_PLUGINS (it needs
@@ -117,20 +117,19 @@ def test_a_plugin_without_a_cpu_or_smoke_profile_is_refused_at_registration(
     ], listed.stderr
 
 
-def test_the_example_torch_plugin_trained_beside_hiql_gets_a_column(tmp_path: Path, session_home: Path) -> None:
-    """A smoke cell of the example PyTorch plugin (registered through HARNESS_PLUGINS) beside HIQL's, then
-    `harness report` on it: its column, `--algos` on the command line, and an unknown --algos name."""
-    out = tmp_path / "run"
-    run = harness("run", "--tasks", MEDIUM, "--algos", "hiql,torch-gcbc", "--out", str(out), *SMOKE, env=TORCH_PLUGIN)
-    assert run.returncode == 0, run.stderr[-2000:]
+def test_the_example_torch_plugin_trained_beside_hiql_gets_a_column(plugin_beside_hiql_and_rdhrl: Path) -> None:
+    """A smoke cell of the example PyTorch plugin (registered through HARNESS_PLUGINS) beside HIQL's and
+    RD-HRL's, then `harness report` on it: its column, `--algos` on the command line, an unknown --algos name."""
+    out = plugin_beside_hiql_and_rdhrl
+    assert len(list((out / "rows" / f"{MEDIUM}__torch-gcbc__seed0").glob("*.json"))) == 2  # it trained and scored
     shown = harness("report", str(out), env=TORCH_PLUGIN)
     assert shown.returncode == 0, shown.stderr[-2000:]
-    assert header(shown.stdout) == "| task | HIQL | torch-gcbc |"
+    assert header(shown.stdout) == "| task | HIQL | RD-HRL | torch-gcbc |"
     assert any(line.startswith(f"| {MEDIUM} | ") for line in shown.stdout.splitlines())
     chosen = harness("report", str(out), "--algos", "torch-gcbc", env=TORCH_PLUGIN)
     assert chosen.returncode == 0 and header(chosen.stdout) == "| task | torch-gcbc |", chosen.stderr[-2000:]
     wrong = harness("report", str(out), "--algos", "hiql,torch-gcbcc", env=TORCH_PLUGIN)
     lines = [line for line in wrong.stderr.splitlines() if line.strip()]
     assert wrong.returncode == 2 and lines == [
-        "harness: error: --algos names torch-gcbcc, which the run dirs do not hold; they hold hiql, torch-gcbc"
+        "harness: error: --algos names torch-gcbcc, which the run dirs do not hold; they hold hiql, rdhrl, torch-gcbc"
     ], wrong.stderr

@@ -19,9 +19,8 @@ from harness.evaluate import Evaluator
 from harness.grid import CPU_SEED_GROUP, seed_group_size, seed_groups
 from harness.plugin import Spec
 from harness.registry import algorithms, get_algorithm, get_suite
-from harness.results import Cell, ResultsStore, load_failures, load_results
+from harness.results import Cell, ResultsStore
 from harness.train import Trainer, init_state, load_checkpoint, make_policy
-from tests.test_grid import SMOKE, harness
 
 TASK = "pointmaze-medium-navigate"
 BUDGET = Budget(train_steps=200, eval_every=100, eval_episodes=1, chunk=100)
@@ -209,39 +208,6 @@ def test_seed_groups_split_by_config_and_fall_back_for_non_jax_plugins() -> None
     assert all(len({(c.algo, c.overrides) for c in g}) == 1 for g in groups)
     if "torch-gcbc" in algorithms():
         assert [len(g) for g in seed_groups([cell(s, "torch-gcbc") for s in range(3)], 3)] == [1, 1, 1]
-
-
-def test_grid_diverged_seed_fails_alone(tmp_path: Path, session_home: Path) -> None:
-    out = tmp_path / "nan"
-    env = {
-        "HARNESS_PLUGINS": "harness.algorithms:nan-seed=tests.nan_plugin:NAN_ONE_SEED",
-        "PYTHONPATH": str(Path(__file__).resolve().parent.parent),
-    }
-    proc = harness(
-        "run",
-        "--tasks",
-        TASK,
-        "--algos",
-        "nan-seed",
-        "--seed-list",
-        "0,1,2",
-        "--seed-group",
-        "3",
-        "--out",
-        str(out),
-        *SMOKE,
-        env=env,
-    )
-    assert proc.returncode == 1  # a cell failed
-    assert "1 Ray tasks; seed groups of up to 3 (--seed-group)" in proc.stderr
-    assert json.loads((out / "manifest.json").read_text())["seed_group"] == 3
-    failures = load_failures([out])
-    assert list(failures["seed"]) == [1] and failures["step"].iloc[0] == 150
-    assert "actor_loss = nan at step 150" in failures["reason"].iloc[0]
-    assert "actor_loss = nan at step 150" in (out / "logs" / f"{failures['cell_id'].iloc[0]}.log").read_text()
-    results = load_results([out])
-    finals = results[results["final"]]
-    assert sorted(finals["seed"]) == [0, 2] and set(results[results.seed == 1]["step"]) == {100}
 
 
 def test_gpu_check_prints_one_table_beside_table_9() -> None:
