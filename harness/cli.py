@@ -153,11 +153,23 @@ def dry_run_lines(cells: Sequence[Cell], configs: Mapping[str, Any], args: argpa
     return "\n".join(lines)
 
 
+def parse_seed_list(text: str) -> list[int]:
+    """--seed-list's seeds: non-negative integers, each named once (a seed twice would run one cell twice)."""
+    words = _csv(text)
+    if not all(w.isdigit() for w in words):
+        raise HarnessError(f"--seed-list {text!r}: seeds are non-negative integers separated by commas, e.g. 0,3,4")
+    seeds = [int(w) for w in words]
+    twice = sorted({s for s in seeds if seeds.count(s) > 1})
+    if twice:
+        raise HarnessError(f"--seed-list names seed {', '.join(map(str, twice))} more than once; name each seed once")
+    return seeds
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from harness.grid import GridOptions, expand_cells, resolve_configs, run_grid, validate
 
     if args.seed_list:
-        seeds = [int(s) for s in _csv(args.seed_list)]
+        seeds = parse_seed_list(args.seed_list)
     else:
         seeds = list(range(args.seeds))
     if not seeds:

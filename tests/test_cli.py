@@ -138,6 +138,14 @@ def test_rollouts_draws_a_smoke_checkpoint(plugin_beside_hiql_and_rdhrl: Path, t
         (["report", "/nonexistent/run"], "is not a run directory"),
         (["run", "--suite", "pointmaze", "--algos", "hiql", "--seeds", "0"], "--seeds must be at least 1"),
         (
+            ["run", "--suite", "pointmaze", "--algos", "hiql", "--seed-list", "0,2,0", "--dry-run"],
+            "names seed 0 more than once",
+        ),
+        (
+            ["run", "--suite", "pointmaze", "--algos", "hiql", "--seed-list", "0,-1", "--dry-run"],
+            "seeds are non-negative integers",
+        ),
+        (
             [
                 "run",
                 "--suite",
