@@ -7,14 +7,18 @@ processes (or in this one) and concatenates their arrays in job order, so the re
 the number of workers as long as every episode draws its randomness from `episode_seed` alone.
 `cached_dataset` returns the cached harness npz, or makes the data, writes the OGBench-format file of
 every split (`<stem>-ogbench.npz`, `<stem>-ogbench-val.npz`, ...) and then the harness npz; a damaged
-cached file is named in one line and generated again.
+cached file is named in one line and generated again. While it makes the data, each finished job's arrays
+wait in a spool folder beside the cache file (`<stem>-partial/`), so a generation that is interrupted (a
+killed process, a session's end) starts again from the jobs it had finished, with the same result.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import shutil
 import sys
+import zipfile
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack
@@ -55,23 +59,59 @@ def run_episode_jobs(
     workers: int,
     progress: bool = True,
     initializer: Callable[[], None] | None = None,
+    spool: Path | None = None,
 ) -> Arrays:
     """Run `worker` on every job (in `workers` spawned processes, or here if 1), with a progress bar in
-    stored states; the jobs' arrays concatenated in job order."""
-    bar = tqdm(total=total_steps, desc=desc, unit="step", disable=not progress)
-    parts = []
+    stored states; the jobs' arrays concatenated in job order. With `spool`, each finished job's arrays are
+    kept there (written atomically) and a job found there already is not run again; the folder is removed
+    once every job has finished."""
+    done = spooled_parts(spool, jobs) if spool else {}
+    todo = [i for i in range(len(jobs)) if i not in done]
+    initial = sum(len(p["terminals"]) for p in done.values())
+    bar = tqdm(total=total_steps, initial=initial, desc=desc, unit="step", disable=not progress)
     with ExitStack() as stack:
         if workers == 1:
-            results = map(worker, jobs)
+            results = map(worker, [jobs[i] for i in todo])
         else:
             context = multiprocessing.get_context("spawn")
             pool = stack.enter_context(ProcessPoolExecutor(workers, mp_context=context, initializer=initializer))
-            results = pool.map(worker, jobs)
-        for part in results:
-            parts.append(part)
+            results = pool.map(worker, [jobs[i] for i in todo])
+        for i, part in zip(todo, results):
+            if spool:
+                spool_part(spool, i, jobs[i], part)
+            done[i] = part
             bar.update(len(part["terminals"]))
     bar.close()
+    if spool:
+        shutil.rmtree(spool, ignore_errors=True)
+    parts = [done[i] for i in range(len(jobs))]
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+JOB_KEY = "__job__"  # a spooled part's job, as repr(job): a part made for another job list is not reused
+
+
+def spool_part(spool: Path, index: int, job: Any, part: Arrays) -> None:
+    """Job `index`'s arrays into `spool`, written to a temporary name first and then renamed."""
+    spool.mkdir(parents=True, exist_ok=True)
+    final = spool / f"job-{index:05d}.npz"
+    tmp = final.with_suffix(".tmp.npz")
+    np.savez(tmp, **part, **{JOB_KEY: np.array(repr(job))})
+    os.replace(tmp, final)
+
+
+def spooled_parts(spool: Path, jobs: Sequence[Any]) -> dict[int, Arrays]:
+    """The parts in `spool` made for these very jobs (same index and job); others, and damaged files, ignored."""
+    parts = {}
+    for i, job in enumerate(jobs):
+        path = spool / f"job-{i:05d}.npz"
+        try:
+            with np.load(path) as f:
+                if str(f[JOB_KEY]) == repr(job):
+                    parts[i] = {k: f[k] for k in f.files if k != JOB_KEY}
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+            continue  # absent, damaged (e.g. a zip cut short) or without its job key: the job runs again
+    return parts
 
 
 def ogbench_path(path: Path, split: str = "") -> Path:
@@ -84,10 +124,11 @@ def cached_dataset(
     path: Path,
     meta: dict[str, Any],
     goal_dims: tuple[int, ...] | None,
-    make: Callable[[], dict[str, Arrays]],
+    make: Callable[[Path], dict[str, Arrays]],
 ) -> GoalDataset:
-    """The cached dataset at `path`, else `make()`'s: {split: OGBench-format arrays}, "" the training split
-    (the dataset returned; its arrays other than OGBENCH_KEYS become extras), others written beside it only."""
+    """The cached dataset at `path`, else `make(spool)`'s: {split: OGBench-format arrays}, "" the training split
+    (the dataset returned; its arrays other than OGBENCH_KEYS become extras), others written beside it only.
+    `spool` (`<stem>-partial/` beside `path`) is the folder `make` gives `run_episode_jobs`."""
     if path.exists():
         try:
             return GoalDataset.load_npz(path, meta=meta)
@@ -96,7 +137,7 @@ def cached_dataset(
             path.unlink()
     from harness.data.loaders import write_ogbench_npz
 
-    splits = make()
+    splits = make(path.with_name(f"{path.stem}-partial"))
     for split, arrays in splits.items():
         write_ogbench_npz(ogbench_path(path, split), **arrays)  # loadable by OGBench tools
     train = splits[""]

@@ -280,8 +280,10 @@ def generate_arrays(
     noise: float | None = None,
     progress: bool = True,
     label: str = "",
+    spool: Path | None = None,
 ) -> dict[str, np.ndarray]:
-    """OGBench-format arrays (observations, actions, terminals, qpos, qvel) for `task`, of the maze named `maze`.
+    """OGBench-format arrays (observations, actions, terminals, qpos, qvel) for `task`, of the maze named `maze`
+    (`spool`: see generation.run_episode_jobs).
 
     Deterministic given (task, size, seed): each episode has its own seed, so the result does not
     depend on the number of worker processes.
@@ -302,6 +304,7 @@ def generate_arrays(
         workers,
         progress,
         initializer=_single_threaded_worker,
+        spool=spool,
     )
 
 
@@ -399,6 +402,7 @@ class GeneratedMazes:
         noise: float | None = None,
         size: tuple[int, int] | None = None,
         progress: bool = True,
+        spool: Path | None = None,
     ) -> dict[str, np.ndarray]:
         maze, kind = self.parse(task)
         return generate_arrays(
@@ -412,6 +416,7 @@ class GeneratedMazes:
             noise=noise,
             progress=progress,
             label=f" [{profile}]",
+            spool=spool,
         )
 
     def generate(self, task: str, profile: str, seed: int = 0, workers: int | None = None) -> GoalDataset:
@@ -420,7 +425,7 @@ class GeneratedMazes:
             self.dataset_path(task, profile, seed),
             self.meta(task, profile, seed),
             self.goal_dims,
-            lambda: {"": self.arrays(task, profile, seed=seed, workers=workers)},
+            lambda spool: {"": self.arrays(task, profile, seed=seed, workers=workers, spool=spool)},
         )
 
     def meta(self, task: str, profile: str, seed: int) -> dict[str, Any]:

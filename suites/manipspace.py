@@ -306,13 +306,15 @@ def generate_arrays(
     workers: int | None = None,
     progress: bool = True,
     label: str = "",
+    spool: Path | None = None,
 ) -> dict[str, np.ndarray]:
     """Episodes 0 .. episodes-1 of `task`: OGBench-format arrays (one row per stored state) and the PER_EPISODE
-    statistics; deterministic given (task, seed, steps) per episode, whatever the number of workers."""
+    statistics; deterministic given (task, seed, steps) per episode, whatever the number of workers (`spool`:
+    see generation.run_episode_jobs)."""
     workers = generation.worker_count(workers)
     jobs = [(task, seed, chunk, steps) for chunk in generation.episode_chunks(episodes, workers)]
     return generation.run_episode_jobs(
-        _generate_episodes, jobs, episodes * steps, f"generate {task}{label}", workers, progress
+        _generate_episodes, jobs, episodes * steps, f"generate {task}{label}", workers, progress, spool=spool
     )
 
 
@@ -353,11 +355,18 @@ class ManipSpaceSuite:
         return data_dir() / "manipspace" / f"{task}-{profile}-seed{seed}.npz"
 
     def splits(
-        self, task: str, profile: str, seed: int = 0, workers: int | None = None, progress: bool = True
+        self,
+        task: str,
+        profile: str,
+        seed: int = 0,
+        workers: int | None = None,
+        progress: bool = True,
+        spool: Path | None = None,
     ) -> dict[str, dict[str, np.ndarray]]:
         """The training ("") and validation ("-val") episodes of `task` at `profile`, OGBench-format arrays."""
         train, val, steps = dataset_size(task, profile)
-        arrays = generate_arrays(task, train + val, steps, seed, workers, progress, label=f" [{profile}]")
+        label = f" [{profile}]"
+        arrays = generate_arrays(task, train + val, steps, seed, workers, progress, label=label, spool=spool)
         return split_episodes(arrays, train)
 
     def generate(self, task: str, profile: str, seed: int = 0, workers: int | None = None) -> GoalDataset:
@@ -367,7 +376,7 @@ class ManipSpaceSuite:
             self.dataset_path(task, profile, seed),
             self.meta(task, profile, seed),
             None,  # goals are full observations, as OGBench's `info['goal']`
-            lambda: self.splits(task, profile, seed, workers),
+            lambda spool: self.splits(task, profile, seed, workers, spool=spool),
         )
 
     def dataset(self, task: str, profile: str) -> GoalDataset:

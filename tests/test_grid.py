@@ -150,7 +150,7 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
         "--algos",
         "gcbc",
         "--seeds",
-        "2",
+        "3",
         "--out",
         str(out),
         "--cpus",
@@ -167,7 +167,7 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
     proc.wait()
     before = rows_of(out)
     done_before = {p.name for p in (out / "done").glob("*.json")}
-    assert done_before and len(done_before) < 2, "the kill should land part-way through the grid"
+    assert done_before and len(done_before) < 3, "the kill should land part-way through the grid"
     resumed = harness(
         "run",
         "--tasks",
@@ -175,7 +175,7 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
         "--algos",
         "gcbc",
         "--seeds",
-        "2",
+        "3",
         "--out",
         str(out),
         "--cpus",
@@ -188,7 +188,7 @@ def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: P
     finished = {k: v for k, v in before.items() if Path(k).parent.name in done_cells}  # rows/<cell_id>/<step>.json
     assert len(finished) == 2 * len(done_cells), sorted(before)  # both evaluations of every finished cell
     assert all(after[k] == v for k, v in finished.items())  # byte-identical
-    assert len(after) == 2 * 2 and len(load_results([out])) == 4  # all cells complete, no duplicates
+    assert len(after) == 3 * 2 and len(load_results([out])) == 6  # all cells complete, no duplicates
 
 
 def test_diverged_cells_and_seeds_fail_alone_and_the_others_finish(tmp_path: Path, session_home: Path) -> None:
