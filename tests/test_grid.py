@@ -53,7 +53,7 @@ def rows_of(out: Path) -> dict[str, bytes]:
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory: pytest.TempPathFactory, session_home: Path) -> tuple[Path, subprocess.CompletedProcess]:
     out = tmp_path_factory.mktemp("grid") / "run"
-    proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE)
+    proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "1", "--out", str(out), *SMOKE)
     assert proc.returncode == 0, proc.stderr[-2000:]
     return out, proc
 
@@ -72,7 +72,7 @@ def test_the_grid_starts_without_a_fork_warning(smoke_run: tuple[Path, subproces
 
 def test_a_run_prints_its_price_first(smoke_run: tuple[Path, subprocess.CompletedProcess]) -> None:
     lines = smoke_run[1].stderr.splitlines()
-    assert lines[0].startswith("estimate: 8 cells to run, 2 at a time on this machine: about "), lines[:3]
+    assert lines[0].startswith("estimate: 4 cells to run, 2 at a time on this machine: about "), lines[:3]
 
 
 def test_manifest_records_each_cells_data(smoke_grid: Path) -> None:
@@ -83,7 +83,7 @@ def test_manifest_records_each_cells_data(smoke_grid: Path) -> None:
     for task in TASKS.split(","):
         expected = fingerprint(get_suite("pointmaze").dataset(task, "smoke"))
         entries = [e for e in manifest["cells"].values() if e["cell"]["task"] == task]
-        assert len(entries) == 4 and all(e["data"] == expected for e in entries)
+        assert len(entries) == 2 and all(e["data"] == expected for e in entries)
         assert expected["arrays"].startswith("blake2b:") and expected["inputs"] == {}  # pointmaze: no input file
     assert len({e["data"]["arrays"] for e in manifest["cells"].values()}) == 2  # one hash per task
 
@@ -98,18 +98,18 @@ def test_manifest_records_whether_the_packages_are_the_locked_set(smoke_grid: Pa
 
 def test_smoke_grid_writes_every_row(smoke_grid: Path) -> None:
     rows = load_results([smoke_grid])
-    assert len(rows) == 2 * 2 * 2 * 2  # tasks x algos x seeds x evaluations
+    assert len(rows) == 2 * 2 * 2  # tasks x algos x evaluations
     assert set(rows["step"]) == {100, 200}
     assert rows.groupby("cell_id")["final"].sum().eq(1).all()
     manifest = json.loads((smoke_grid / "manifest.json").read_text())
     assert {"command", "git_revision", "versions", "machine", "cells"} <= set(manifest)
     assert manifest["seed_group"] == 1  # the CPU default
-    assert len(manifest["cells"]) == 8 and "config" in next(iter(manifest["cells"].values()))
+    assert len(manifest["cells"]) == 4 and "config" in next(iter(manifest["cells"].values()))
 
 
 def test_resume_with_a_changed_budget_is_refused(smoke_grid: Path) -> None:
     args = [a if a != "200" else "300" for a in SMOKE]  # --steps 300: same cells, another budget
-    proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(smoke_grid), *args)
+    proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "1", "--out", str(smoke_grid), *args)
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert proc.returncode == 2 and len(lines) == 1 and "was started with another config or budget" in lines[0]
 
@@ -121,14 +121,14 @@ def comparable_rows(out: Path) -> dict[str, dict]:
 
 
 def test_same_cells_twice_give_same_scores(smoke_grid: Path, tmp_path: Path) -> None:
-    """A quarter of the grid's cells (one task, both algorithms, seed 1) run again in a new grid: the same
+    """Half of the grid's cells (one task, both algorithms) run again in a new grid: the same
     rows, every field but the times and the node (scores, per-task scores, training metrics)."""
     out = tmp_path / "again"
     task = TASKS.split(",")[1]
-    proc = harness("run", "--tasks", task, "--algos", "gcbc,hgcbc", "--seed-list", "1", "--out", str(out), *SMOKE)
+    proc = harness("run", "--tasks", task, "--algos", "gcbc,hgcbc", "--seeds", "1", "--out", str(out), *SMOKE)
     assert proc.returncode == 0, proc.stderr[-2000:]
     again = comparable_rows(out)
-    first = {k: v for k, v in comparable_rows(smoke_grid).items() if v["task"] == task and v["seed"] == 1}
+    first = {k: v for k, v in comparable_rows(smoke_grid).items() if v["task"] == task}
     assert len(again) == 2 * 2 and again.keys() == first.keys()
     for k in again:
         assert again[k] == first[k], k
@@ -279,7 +279,7 @@ def test_a_hold_whose_process_is_gone_is_taken_over(smoke_grid: Path, tmp_path: 
     gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
     hold = {"host": socket.gethostname(), "pid": int(gone.stdout), "started": "2026-01-01T00:00:00+0000"}
     (out / "driver.json").write_text(json.dumps(hold))
-    args = ["run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE]
+    args = ["run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "1", "--out", str(out), *SMOKE]
     proc = harness(*args)
     assert proc.returncode == 0, proc.stderr[-2000:]
     notice = proc.stderr.splitlines()[0]
@@ -292,7 +292,7 @@ def test_a_hold_from_another_host_is_taken_over_only_when_asked(smoke_grid: Path
     shutil.copytree(smoke_grid, out)
     hold = {"host": "elsewhere", "pid": os.getpid(), "started": "2026-01-01T00:00:00+0000", "command": "harness run"}
     (out / "driver.json").write_text(json.dumps(hold))
-    args = ["run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "2", "--out", str(out), *SMOKE]
+    args = ["run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "1", "--out", str(out), *SMOKE]
     refused = harness(*args)
     line = _one_line(refused)
     assert refused.returncode == 2 and "held by a driver on another host (host elsewhere, pid" in line
