@@ -483,3 +483,13 @@ def test_costs_table_reads_the_final_rows_timings(tmp_path: Path) -> None:
     text = report.render_report([tmp_path / "run"], ReportOptions(costs=True, stats=False))
     # means over the 2 cells of the final rows: wall 240 s, train 200 s -> 1000 / 200 = 5 updates/s
     assert f"| {MEDIUM} | HIQL | 2 | 1,000 | 4.0 | 10 | 200 | 20 | 5 |" in text
+
+
+def test_a_row_is_written_once_and_a_second_write_leaves_it_untouched(tmp_path: Path) -> None:
+    store = ResultsStore(tmp_path)
+    cell = Cell("pointmaze", MEDIUM, "gcbc", 0, "smoke")
+    store.write_row(Row(cell, 500, 40.0, False, wall_time_s=1.0))
+    first = store.row_path(cell, 500).read_bytes()
+    store.write_row(Row(cell, 500, 70.0, True, wall_time_s=2.0))  # a resume re-evaluating the same step
+    assert store.row_path(cell, 500).read_bytes() == first
+    assert load_results([tmp_path])["score"].tolist() == [40.0]
