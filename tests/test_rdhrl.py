@@ -424,6 +424,25 @@ def test_categorical_ti_replans_once_in_the_chosen_region() -> None:
     np.testing.assert_array_equal(memory["age"], [1, 2])  # row 0 entered region 1: re-planned; row 1 held
 
 
+def test_categorical_ti_reaches_a_held_entry_in_the_goal_features() -> None:
+    """With ti_reached_distance, a held g^TI within that distance (x-y) re-plans although the agent is in
+    no region, and its region counts as entered, so it is not chosen again; farther, g^TI is held. Without
+    it (0: the default), only being in the region re-plans."""
+    obs = jnp.array([[14.0, 15.0], [14.0, 15.0]])  # cluster 3: in no region
+    goals = jnp.full((2, 2), 7.0)
+    for distance, replanned in [(1.0, [True, False]), (0.0, [False, False])]:
+        state = _entry_state(ti_hold_steps=100, ti_reached_distance=distance)
+        memory = rdhrl.act_init(state, obs, goals)
+        memory |= {
+            "target": jnp.array([[14.5, 15.0], [14.0, 12.0]]),  # 0.5 and 3.0 away
+            "target_class": jnp.array([1, 1]),
+            "age": jnp.array([5, 5]),
+        }
+        _, after, _ = jax.jit(rdhrl.act_step)(state, memory, obs, goals, KEY, 0.0)
+        np.testing.assert_array_equal(after["age"] == 1, replanned, err_msg=f"distance {distance}")
+        np.testing.assert_array_equal(after["last_region"], np.where(replanned, 1, -1))
+
+
 def test_categorical_goal_rows_weigh_one() -> None:
     """Goal-clip rows (class g) are imitated with weight 1, whatever TE's advantage says."""
     state = _perturb(_state("rdhrl", ti_head="categorical"), "te")

@@ -79,9 +79,13 @@ def act_step(
     head = ti_head(cfg)
     here = head.region(state, obs)
     replan = memory["age"] >= hold_steps(cfg)
-    if hold_steps(cfg) > 0:
-        replan = replan | head.reached(state, memory, obs, here)
     last = jnp.where(here >= 0, here, memory["last_region"])
+    if hold_steps(cfg) > 0:
+        reached = head.reached(state, memory, obs, here)
+        replan = replan | reached
+        if cfg.ti_reached_distance > 0:  # a region whose held entry is reached counts as entered (never re-chosen)
+            entered = reached & (memory["target_class"] >= 0) & (memory["target_class"] < n_regions(state))
+            last = jnp.where(entered, memory["target_class"], last)
     planned, classes = decision_target(state, obs, goal, k_ti, temperature, last)
     target = jnp.where(replan[:, None], planned, memory["target"])
     memory = {

@@ -52,6 +52,9 @@ class RDHRLConfig(hiql.HierarchicalConfig):
     # acting (the paper is silent; see algorithms.rdhrl.acting)
     ti_hold_steps: int | None = None  # keep g^TI up to this many steps; None = H; 0 = re-plan every step
     ti_reached_steps: float = 5.0  # with ti_hold_steps > 0: re-plan once V says g^TI is this near
+    # categorical, with ti_hold_steps > 0: g^TI also counts as reached within this distance in the goal
+    # features (x-y on the mazes), its region then counts as entered; 0 = only once the agent is in the region
+    ti_reached_distance: float = 0.0
     direct_goal_steps: int | None = 0  # g replaces g^TI when V says g is this near; None = 2H; 0 = never
 
     def __post_init__(self) -> None:  # a bad combination fails where the config is made (e.g. --set), in one line

@@ -194,7 +194,10 @@ class CategoricalTI:
         return region_of(state, obs)
 
     def reached(self, state: AgentState, memory: dict, obs: jax.Array, here: jax.Array) -> jax.Array:
-        return (here >= 0) & (here == memory["target_class"])
+        inside = (here >= 0) & (here == memory["target_class"])
+        if state.config.ti_reached_distance <= 0:
+            return inside
+        return inside | near_in_goal_features(state, obs, memory["target"])
 
 
 TI_HEADS: dict[str, TIHead] = {
@@ -295,6 +298,12 @@ def region_of(state: AgentState, obs: jax.Array) -> jax.Array:
     centers = state.constants["cluster_centers"]
     cluster = jnp.argmin(jnp.square(features[..., None, :] - centers).sum(-1), axis=-1)
     return state.constants["region_class"][cluster]
+
+
+def near_in_goal_features(state: AgentState, obs: jax.Array, target: jax.Array) -> jax.Array:
+    """Whether `target` is within ti_reached_distance of `obs` in the goal features (x-y on the mazes)."""
+    dims = state.constants["goal_dims"]
+    return jnp.linalg.norm(obs[..., dims] - target[..., dims], axis=-1) <= state.config.ti_reached_distance
 
 
 def medoid_entry(state: AgentState, classes: jax.Array) -> jax.Array:
