@@ -118,3 +118,10 @@ def test_diverging_config_reports_step_and_metric(medium_navigate) -> None:  # n
     assert 1 <= err.value.step <= 200, err.value.step  # within the 200 updates run, whichever metric it names
     assert err.value.metric in ("actor_loss", "bc_mse"), err.value.metric  # GCBC's metrics
     assert f"at step {err.value.step}" in str(err.value)
+    # and it is the first diverging update: one update fewer, taken one at a time, trains without divergence
+    step, fresh = err.value.step, Trainer(algo, config, device_tables(medium_navigate), chunk=1)
+    if step > 1:
+        fresh.run(*init_state(algo, Spec(2, 2), config, 0), 0, step - 1)
+    with pytest.raises(Diverged) as again:
+        fresh.run(*init_state(algo, Spec(2, 2), config, 0), 0, step)
+    assert again.value.step == step
