@@ -8,6 +8,7 @@ evaluation episodes at that step (same env seeds), so a figure shows exactly wha
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -172,15 +173,28 @@ def plot_episodes(episodes: list[Episode], maze: Maze | None, title: str, out: P
     return out
 
 
+def replay(
+    run_dir: Path, cell_id: str, step: int | None, episodes: int | None = None, acting: dict[str, Any] | None = None
+) -> tuple[list[Episode], Maze | None, int]:
+    """A cell's checkpoint at `step` (None: the latest) replayed on `episodes` evaluation episodes (None:
+    all its evaluation's episodes); with the task's maze and the checkpoint's step. `acting` replaces
+    config fields that only acting reads (e.g. an acting rule tried on trained parameters)."""
+    cell, budget = load_cell(run_dir, cell_id)
+    state, saved_step = load_state(ResultsStore(run_dir), cell, step)
+    if acting:
+        state = state.replace(config=dataclasses.replace(state.config, **acting))
+    suite = get_suite(cell.suite)
+    dataset = suite.dataset(cell.task, cell.profile)
+    if episodes is None:
+        episodes = budget.eval_episodes * len(suite.eval_tasks(cell.task))
+    return record_episodes(cell, budget, state, saved_step, episodes, dataset), maze_of(dataset.meta), saved_step
+
+
 def rollouts_report(run_dir: Path, cell_id: str, step: int | None, episodes: int, out: Path) -> str:
     """Replay and draw `episodes` evaluation episodes of a cell's checkpoint; one summary line each."""
     if episodes < 1:
         raise HarnessError(f"--episodes must be at least 1, got {episodes}")
-    cell, budget = load_cell(run_dir, cell_id)
-    state, saved_step = load_state(ResultsStore(run_dir), cell, step)
-    dataset = get_suite(cell.suite).dataset(cell.task, cell.profile)
-    recorded = record_episodes(cell, budget, state, saved_step, episodes, dataset)
-    maze = maze_of(dataset.meta)
+    recorded, maze, saved_step = replay(run_dir, cell_id, step, episodes)
     plot_episodes(recorded, maze, f"{cell_id} at step {saved_step}", out)
     lines = [ep.summary(maze) for ep in recorded]
     return "\n".join(

@@ -1,9 +1,10 @@
 """Issue 28's rollout measure: for each cell's checkpoint, every evaluation episode replayed with the env
-seeds its evaluation used (`harness.rollouts.record_episodes`), and from them
+seeds its evaluation used (`harness.rollouts.replay`), and from them
 - the share of failed-episode steps whose held g^TI lies inside a wall cell (the issue's bar: <= 2 %),
 - the stalls: failed episodes whose position std over their last 200 steps is below --stall-std maze cells.
 
 Usage: .venv/bin/python reports/ti-rollout-walls.py RUN_DIR CELL_ID [CELL_ID ...] [--step S] [--stall-std X]
+       [--acting ti_reached_distance=1.0]
 Prints one Markdown row per cell (cells without g^TI, such as HIQL, give the stalls only)."""
 
 from __future__ import annotations
@@ -13,11 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.data.maze import Maze, maze_of
+from harness.data.maze import Maze
 from harness.data.views import in_wall
-from harness.registry import get_suite
-from harness.results import ResultsStore
-from harness.rollouts import STALL_WINDOW, Episode, load_cell, load_state, record_episodes
+from harness.rollouts import STALL_WINDOW, Episode, replay
 
 TARGET = "g^TI"
 
@@ -35,13 +34,8 @@ def stalled(ep: Episode, limit: float) -> bool:
     return len(ep.xy) >= STALL_WINDOW and float(ep.xy[-STALL_WINDOW:].std(0).max()) < limit
 
 
-def measure(run_dir: Path, cell_id: str, step: int | None, stall_std: float) -> str:
-    cell, budget = load_cell(run_dir, cell_id)
-    state, saved = load_state(ResultsStore(run_dir), cell, step)
-    dataset = get_suite(cell.suite).dataset(cell.task, cell.profile)
-    maze = maze_of(dataset.meta)
-    n_tasks = len(get_suite(cell.suite).eval_tasks(cell.task))
-    episodes = record_episodes(cell, budget, state, saved, budget.eval_episodes * n_tasks, dataset)
+def measure(run_dir: Path, cell_id: str, step: int | None, stall_std: float, acting: dict[str, float]) -> str:
+    episodes, maze, saved = replay(run_dir, cell_id, step, acting=acting)
     failed = [ep for ep in episodes if ep.success_step is None]
     share = wall_share(failed, maze)
     steps = sum(len(ep.xy) for ep in failed)
@@ -61,11 +55,15 @@ def main() -> None:
     parser.add_argument(
         "--stall-std", type=float, default=0.5, help="stall: tail position std below this many maze cells"
     )
+    parser.add_argument(
+        "--acting", action="append", default=[], help="FIELD=VALUE: an acting-only config field for the replay"
+    )
     args = parser.parse_args()
+    acting = {k: float(v) for k, v in (a.split("=", 1) for a in args.acting)}
     print("| cell | step | succeeded | failed-episode steps | g^TI in a wall | stalled failures |")
     print("|---|---:|---:|---:|---:|---:|")
     for cell_id in args.cells:
-        print(measure(args.run_dir, cell_id, args.step, args.stall_std), flush=True)
+        print(measure(args.run_dir, cell_id, args.step, args.stall_std, acting), flush=True)
 
 
 if __name__ == "__main__":

@@ -83,9 +83,10 @@ def act_step(
     if hold_steps(cfg) > 0:
         reached = head.reached(state, memory, obs, here)
         replan = replan | reached
-        if cfg.ti_reached_distance > 0:  # a region whose held entry is reached counts as entered (never re-chosen)
-            entered = reached & (memory["target_class"] >= 0) & (memory["target_class"] < n_regions(state))
-            last = jnp.where(entered, memory["target_class"], last)
+        # a region whose held entry is reached counts as entered, so it is not re-chosen (reached from
+        # inside it: already `here`; a Gaussian head's class is -1, the goal's n_regions: neither counts)
+        entered = reached & (memory["target_class"] >= 0) & (memory["target_class"] < n_regions(state))
+        last = jnp.where(entered, memory["target_class"], last)
     planned, classes = decision_target(state, obs, goal, k_ti, temperature, last)
     target = jnp.where(replan[:, None], planned, memory["target"])
     memory = {
