@@ -116,7 +116,7 @@ def test_data_view_bad_input_is_one_line_before_any_data(
 def test_rollouts_draws_a_smoke_checkpoint(plugin_beside_hiql_and_rdhrl: Path, tmp_path: Path) -> None:
     """`harness rollouts` replays a saved cell's evaluation episodes with its g^TI drawn over time."""
     out = plugin_beside_hiql_and_rdhrl
-    cell = "pointmaze-medium-navigate__rdhrl__seed0"
+    cell = "pointmaze-medium-navigate__rdhrl__ti_head-categorical,ti_hold_steps-5__seed0"
     assert sorted(p.name for p in (out / "checkpoints" / cell).iterdir()) == ["step-100.pkl", "step-200.pkl"]
     fig = tmp_path / "rollouts.png"
     ro = harness("rollouts", str(out), "--cell", cell, "--step", "100", "--episodes", "2", "--out", str(fig))

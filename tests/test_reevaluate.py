@@ -17,7 +17,7 @@ import pytest
 from harness.results import ResultsStore
 from harness.rollouts import replay
 from harness.train import load_checkpoint, make_policy
-from tests.test_grid import SMOKE, harness
+from tests.test_grid import harness
 
 BASE = "pointmaze-medium-navigate__rdhrl__ti_head-categorical,ti_hold_steps-5__seed0"
 VARIANT = "pointmaze-medium-navigate__rdhrl__ti_head-categorical,ti_hold_steps-0__seed0"
@@ -31,28 +31,10 @@ def comparable(path: Path) -> dict:
 
 
 @pytest.fixture(scope="module")
-def trained(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """One smoke grid: the categorical head holding g^TI for 5 steps, and re-planning it every step."""
-    out = tmp_path_factory.mktemp("reevaluate") / "run"
-    proc = harness(
-        "run",
-        "--tasks",
-        "pointmaze-medium-navigate",
-        "--algos",
-        "rdhrl",
-        "--set",
-        "rdhrl.ti_head=categorical",
-        "--set",
-        "rdhrl.ti_hold_steps=5,0",
-        "--out",
-        str(out),
-        *SMOKE[:-3],
-        "--eval-episodes",
-        "4",
-        "--quiet",
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    return out
+def trained(plugin_beside_hiql_and_rdhrl: Path) -> Path:
+    """The session's smoke grid: the categorical head holding g^TI for 5 steps (BASE), and re-planning it
+    every step (VARIANT)."""
+    return plugin_beside_hiql_and_rdhrl
 
 
 def test_reevaluate_refuses_a_training_field_and_a_missing_checkpoint(trained: Path, tmp_path: Path) -> None:

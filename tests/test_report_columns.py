@@ -124,7 +124,8 @@ def test_the_example_torch_plugin_trained_beside_hiql_gets_a_column(plugin_besid
     assert len(list((out / "rows" / f"{MEDIUM}__torch-gcbc__seed0").glob("*.json"))) == 2  # it trained and scored
     shown = harness("report", str(out), env=TORCH_PLUGIN)
     assert shown.returncode == 0, shown.stderr[-2000:]
-    assert header(shown.stdout) == "| task | HIQL | RD-HRL | torch-gcbc |"
+    rdhrl = "RD-HRL[ti_head=categorical,ti_hold_steps=0] | RD-HRL[ti_head=categorical,ti_hold_steps=5]"
+    assert header(shown.stdout) == f"| task | HIQL | {rdhrl} | torch-gcbc |"
     assert any(line.startswith(f"| {MEDIUM} | ") for line in shown.stdout.splitlines())
     chosen = harness("report", str(out), "--algos", "torch-gcbc", env=TORCH_PLUGIN)
     assert chosen.returncode == 0 and header(chosen.stdout) == "| task | torch-gcbc |", chosen.stderr[-2000:]
