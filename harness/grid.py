@@ -65,14 +65,21 @@ VERSIONED = (
 )
 
 
+def split_set(item: str, expected: str, one_value: bool = False) -> tuple[str, str, str]:
+    """A `--set` item `ALGO.FIELD=VALUES` as (ALGO, FIELD, VALUES); a malformed one (or, with `one_value`, one
+    with several comma-separated values) is a one-line error that shows `expected`."""
+    head, sep, values = item.partition("=")
+    owner, dot, key = head.partition(".")
+    if not sep or not dot or not key or not values or (one_value and "," in values):
+        raise HarnessError(f"malformed --set {item!r}; expected {expected}")
+    return owner, key, values
+
+
 def parse_sets(sets: Sequence[str], algos: Sequence[str]) -> dict[str, list[tuple[str, list[str]]]]:
     """`--set algo.key=v1,v2` -> {algo: [(key, [v1, v2])]}; `all.key=...` applies to every algo."""
     axes: dict[str, list[tuple[str, list[str]]]] = {a: [] for a in algos}
     for item in sets:
-        head, sep, values = item.partition("=")
-        owner, dot, key = head.partition(".")
-        if not sep or not dot or not key or not values:
-            raise HarnessError(f"malformed --set {item!r}; expected ALGO.FIELD=V1[,V2,...], e.g. hiql.waysteps=10,25")
+        owner, key, values = split_set(item, "ALGO.FIELD=V1[,V2,...], e.g. hiql.waysteps=10,25")
         if owner != "all" and owner not in axes:
             valid = ", ".join(["all", *algos])
             raise HarnessError(f"--set {item!r} names algorithm {owner!r}, not in --algos; valid: {valid}")

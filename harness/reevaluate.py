@@ -19,7 +19,7 @@ from typing import Any
 from harness.cell import Budget, node_name, resolve_config
 from harness.errors import HarnessError
 from harness.evaluate import Evaluator
-from harness.grid import manifest
+from harness.grid import manifest, split_set
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore, Row, cell_of, recorded_cells
 from harness.train import load_checkpoint, make_policy
@@ -30,12 +30,8 @@ def parse_acting_sets(sets: Sequence[str]) -> dict[str, dict[str, str]]:
     fields are acting-only)."""
     found: dict[str, dict[str, str]] = {}
     for item in sets:
-        head, sep, value = item.partition("=")
-        algo, dot, field = head.partition(".")
-        if not sep or not dot or not field or not value or "," in value:
-            raise HarnessError(
-                f"malformed --set {item!r}; expected ALGO.FIELD=V (one value), e.g. rdhrl.ti_reached_distance=1.0"
-            )
+        expected = "ALGO.FIELD=V (one value), e.g. rdhrl.ti_reached_distance=1.0"
+        algo, field, value = split_set(item, expected, one_value=True)
         get_algorithm(algo)  # an unknown algorithm is a one-line error here
         found.setdefault(algo, {})[field] = value
     if not found:

@@ -163,6 +163,10 @@ def test_rollouts_draws_a_smoke_checkpoint(plugin_beside_hiql_and_rdhrl: Path, t
             ],
             "te_reward must be 'negative' or 'paper'",
         ),
+        (
+            ["reevaluate", "/nonexistent/run", "--set", "rdhrl.ti_hold_steps=1,2", "--out", "/tmp/harness-never-made"],
+            "malformed --set 'rdhrl.ti_hold_steps=1,2'; expected ALGO.FIELD=V (one value)",
+        ),
     ],
 )
 def test_bad_input_is_one_line(args: list[str], expected: str) -> None:
