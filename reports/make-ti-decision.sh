@@ -5,6 +5,10 @@
 # cells still running or not yet run are counted or absent. HIQL on pointmaze-large-navigate is
 # hiql-target-new-pointmaze's 5 seeds (b18fb08): its seed 0, re-run in ti-decision-pointmaze-large at
 # 812b68e, gave the same rows bit for bit (every field but wall_time_s), and the re-run counts once.
+# antmaze-large-navigate: HIQL seed 0 (ti-decision-antmaze-large) and everything else in ti-decision-antmaze-large-seeds,
+# run from step 0 on the machine of 2026-12-22; the older partial cells (categorical seed 0 to 175k, HIQL seed 1 to 50k,
+# residual seed 0 to 125k) have no checkpoints left, and where their rows overlap the new cells' they must agree in every
+# field (paired_tables stops otherwise), which is the proof that those seeds reproduce.
 # pointmaze-large-stitch is read from its own run dir (today's data); ti-decision-pointmaze-large's stitch cells
 # trained on the data of 2026-12-18 and stay there as a record only (`@pointmaze-large-navigate`).
 # "categorical (reached 1.0)" is the categorical cells reevaluated with ti_reached_distance=1.0 (an acting-only
@@ -15,7 +19,7 @@ cd "$(dirname "$0")/.."
 OUT=reports/ti-decision-tables.md
 R=reports/runs
 .venv/bin/python reports/paired_tables.py \
-  $R/ti-decision-antmaze-large $R/ti-decision-antmaze-large-residual \
+  $R/ti-decision-antmaze-large $R/ti-decision-antmaze-large-residual $R/ti-decision-antmaze-large-seeds \
   $R/ti-decision-pointmaze-large@pointmaze-large-navigate $R/ti-decision-pointmaze-large-stitch \
   $R/ti-decision-reached $R/ti-decision-goal-switch $R/hiql-target-new-pointmaze \
   --title "RD-HRL's TI heads against HIQL on the long tasks: tables" \
