@@ -1,7 +1,8 @@
 """Issue 28's rollout measure: for each cell's checkpoint, every evaluation episode replayed with the env
 seeds its evaluation used (`harness.rollouts.replay`), and from them
 - the share of failed-episode steps whose held g^TI lies inside a wall cell (the issue's bar: <= 2 %),
-- the stalls: failed episodes whose position std over their last 200 steps is below --stall-std maze cells.
+- the stalls: failed episodes whose position std over their last 200 steps is below --stall-std x-y units
+  (a maze cell is 4 x-y units).
 
 Usage: .venv/bin/python reports/ti-rollout-walls.py RUN_DIR CELL_ID [CELL_ID ...] [--step S] [--stall-std X]
        [--acting ti_reached_distance=1.0]
@@ -53,7 +54,10 @@ def main() -> None:
     parser.add_argument("cells", nargs="+")
     parser.add_argument("--step", type=int, default=None, help="checkpoint step (default: the latest)")
     parser.add_argument(
-        "--stall-std", type=float, default=0.5, help="stall: tail position std below this many maze cells"
+        "--stall-std",
+        type=float,
+        default=0.5,
+        help="stall: tail position std below this many x-y units (a maze cell is 4)",
     )
     parser.add_argument(
         "--acting", action="append", default=[], help="FIELD=VALUE: an acting-only config field for the replay"
