@@ -5,10 +5,12 @@
 # cells still running or not yet run are counted or absent. HIQL on pointmaze-large-navigate is
 # hiql-target-new-pointmaze's 5 seeds (b18fb08): its seed 0, re-run in ti-decision-pointmaze-large at
 # 812b68e, gave the same rows bit for bit (every field but wall_time_s), and the re-run counts once.
-# antmaze-large-navigate: HIQL seed 0 (ti-decision-antmaze-large) and everything else in ti-decision-antmaze-large-seeds,
-# run from step 0 on the machine of 2026-12-22; the older partial cells (categorical seed 0 to 175k, HIQL seed 1 to 50k,
-# residual seed 0 to 125k) have no checkpoints left, and where their rows overlap the new cells' they must agree in every
-# field (paired_tables stops otherwise), which is the proof that those seeds reproduce.
+# antmaze-large-navigate: every cell from ti-decision-antmaze-large-seeds, run from step 0 on the machine of 2026-12-22.
+# The older cells (ti-decision-antmaze-large: HIQL seed 0 finished, categorical seed 0 to 175k, HIQL seed 1 to 50k;
+# -residual: residual seed 0 to 125k) ran on another machine and stay committed as a record only: residual seed 0's
+# 25k row, re-run here at the same revision on the same data and batches, differs in its float training metrics
+# (te_loss 86.3779 against 86.3777) and in its score (14 against 26), so a cell's rows reproduce bit for bit on one
+# machine but not across these two (see ti-decision.md), and HIQL seed 0 is run again here.
 # pointmaze-large-stitch is read from its own run dir (today's data); ti-decision-pointmaze-large's stitch cells
 # trained on the data of 2026-12-18 and stay there as a record only (`@pointmaze-large-navigate`).
 # "categorical (reached 1.0)" is the categorical cells reevaluated with ti_reached_distance=1.0 (an acting-only
@@ -19,7 +21,7 @@ cd "$(dirname "$0")/.."
 OUT=reports/ti-decision-tables.md
 R=reports/runs
 .venv/bin/python reports/paired_tables.py \
-  $R/ti-decision-antmaze-large $R/ti-decision-antmaze-large-residual $R/ti-decision-antmaze-large-seeds \
+  $R/ti-decision-antmaze-large-seeds \
   $R/ti-decision-pointmaze-large@pointmaze-large-navigate $R/ti-decision-pointmaze-large-stitch \
   $R/ti-decision-reached $R/ti-decision-goal-switch $R/hiql-target-new-pointmaze \
   --title "RD-HRL's TI heads against HIQL on the long tasks: tables" \
