@@ -120,75 +120,53 @@ def comparable_rows(out: Path) -> dict[str, dict]:
     return {k: {f: v for f, v in json.loads(b).items() if not volatile(f)} for k, b in rows_of(out).items()}
 
 
-def test_same_cells_twice_give_same_scores(smoke_grid: Path, tmp_path: Path) -> None:
-    """Half of the grid's cells (one task, both algorithms) run again in a new grid: the same
+def test_a_held_then_killed_grid_refuses_a_second_driver_resumes_and_repeats_its_rows(
+    smoke_grid: Path, tmp_path: Path
+) -> None:
+    """The smoke grid's four cells again, one core each, in a new run dir. While the first driver runs, a
+    second on the same --out is refused in one line naming the first (host, pid, start time). The first is
+    SIGKILLed with its Ray processes part-way; a re-run resumes, keeps every finished row byte-identical,
+    completes the grid and releases the run dir. The cells finished before the kill give the smoke grid's
     rows, every field but the times and the node (scores, per-task scores, training metrics)."""
-    out = tmp_path / "again"
-    task = TASKS.split(",")[1]
-    proc = harness("run", "--tasks", task, "--algos", "gcbc,hgcbc", "--seeds", "1", "--out", str(out), *SMOKE)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    again = comparable_rows(out)
-    first = {k: v for k, v in comparable_rows(smoke_grid).items() if v["task"] == task}
-    assert len(again) == 2 * 2 and again.keys() == first.keys()
-    for k in again:
-        assert again[k] == first[k], k
+    out = tmp_path / "killed"
+    args = ["run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "1", "--out", str(out), "--cpus", "1", *SMOKE]
+    first = subprocess.Popen(
+        [sys.executable, "-m", "harness.cli", *args],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    deadline = time.time() + 300
+    while not (out / "driver.json").exists() and first.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    second = harness(*args)
+    line = _one_line(second)
+    assert second.returncode == 2 and "is held by a running driver" in line, line
+    assert f"host {socket.gethostname()}, pid {first.pid}, started " in line and f"kill {first.pid}" in line
+    assert not (out / "manifest-resumes.jsonl").exists()  # the refused driver recorded nothing
+    while time.time() < deadline and not list((out / "done").glob("*.json")):
+        time.sleep(0.5)
+    os.killpg(first.pid, signal.SIGKILL)  # the driver and its local Ray processes die at once
+    first.wait()
+    before = rows_of(out)
+    done_cells = {p.name.removesuffix(".json") for p in (out / "done").glob("*.json")}
+    assert done_cells and len(done_cells) < 4, "the kill should land part-way through the grid"
+    resumed = harness(*args)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    after = rows_of(out)
+    finished = {k: v for k, v in before.items() if Path(k).parent.name in done_cells}  # rows/<cell_id>/<step>.json
+    assert len(finished) == 2 * len(done_cells), sorted(before)  # both evaluations of every finished cell
+    assert all(after[k] == v for k, v in finished.items())  # byte-identical
+    assert len(after) == 4 * 2 and len(load_results([out])) == 8  # all cells complete, no duplicates
+    assert not (out / "driver.json").exists()
+    again = {k: v for k, v in comparable_rows(out).items() if k in finished}
+    smoke = comparable_rows(smoke_grid)
+    assert again and all(again[k] == smoke[k] for k in again), sorted(again)
     # the rows compared are not constant: every row has training metrics, and no two rows share them
     # (smoke scores are mostly 0 in both runs, so the scores alone would prove little)
     metrics = [tuple(sorted((f, v) for f, v in row.items() if f.startswith("metric/"))) for row in again.values()]
     assert all(metrics) and len(set(metrics)) == len(metrics), metrics
-
-
-def test_sigkill_then_resume_keeps_finished_rows(tmp_path: Path, session_home: Path) -> None:
-    out = tmp_path / "killed"
-    args = [
-        sys.executable,
-        "-m",
-        "harness.cli",
-        "run",
-        "--tasks",
-        "pointmaze-medium-navigate",
-        "--algos",
-        "gcbc",
-        "--seeds",
-        "3",
-        "--out",
-        str(out),
-        "--cpus",
-        "1",
-        *SMOKE,
-    ]
-    proc = subprocess.Popen(
-        args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
-    )
-    deadline = time.time() + 300
-    while time.time() < deadline and not list((out / "done").glob("*.json")):
-        time.sleep(0.5)
-    os.killpg(proc.pid, signal.SIGKILL)  # the driver and its local Ray processes die at once
-    proc.wait()
-    before = rows_of(out)
-    done_before = {p.name for p in (out / "done").glob("*.json")}
-    assert done_before and len(done_before) < 3, "the kill should land part-way through the grid"
-    resumed = harness(
-        "run",
-        "--tasks",
-        "pointmaze-medium-navigate",
-        "--algos",
-        "gcbc",
-        "--seeds",
-        "3",
-        "--out",
-        str(out),
-        "--cpus",
-        "1",
-        *SMOKE,
-    )
-    assert resumed.returncode == 0, resumed.stderr[-2000:]
-    after = rows_of(out)
-    done_cells = {d.removesuffix(".json") for d in done_before}
-    finished = {k: v for k, v in before.items() if Path(k).parent.name in done_cells}  # rows/<cell_id>/<step>.json
-    assert len(finished) == 2 * len(done_cells), sorted(before)  # both evaluations of every finished cell
-    assert all(after[k] == v for k, v in finished.items())  # byte-identical
-    assert len(after) == 3 * 2 and len(load_results([out])) == 6  # all cells complete, no duplicates
 
 
 def test_diverged_cells_and_seeds_fail_alone_and_the_others_finish(tmp_path: Path, session_home: Path) -> None:
@@ -237,39 +215,10 @@ def test_bad_input_is_one_clear_line(args: list[str], expected: str, tmp_path: P
     assert not (tmp_path / "x").exists()  # nothing written, and a hold taken before a config error released
 
 
-def _run_args(out: Path) -> list[str]:
-    return ["run", "--tasks", "pointmaze-medium-navigate", "--algos", "gcbc", "--seeds", "1", "--out", str(out), *SMOKE]
-
-
 def _one_line(proc: subprocess.CompletedProcess) -> str:
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
     return lines[0]
-
-
-def test_a_second_driver_on_a_held_run_dir_is_refused(tmp_path: Path, session_home: Path) -> None:
-    """Two `harness run` on one --out: the second, started while the first runs, is refused in one line
-    naming the first (host, pid, start time); the first finishes every cell and releases the run dir."""
-    out = tmp_path / "run"
-    first = subprocess.Popen(
-        [sys.executable, "-m", "harness.cli", *_run_args(out)],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    started = [out / "driver.json", out / "manifest.json"]  # the hold; without one, the first record
-    deadline = time.time() + 120
-    while not any(p.exists() for p in started) and first.poll() is None and time.time() < deadline:
-        time.sleep(0.05)
-    second = harness(*_run_args(out))
-    stdout, stderr = first.communicate(timeout=600)
-    assert first.returncode == 0, stderr[-2000:]
-    line = _one_line(second)
-    assert second.returncode == 2 and "is held by a running driver" in line, line
-    assert f"host {socket.gethostname()}, pid {first.pid}, started " in line and f"kill {first.pid}" in line
-    assert len(list((out / "rows").glob("*/*.json"))) == 2 and not (out / "driver.json").exists()
-    assert not (out / "manifest-resumes.jsonl").exists()  # the refused driver recorded nothing
 
 
 def test_a_hold_whose_process_is_gone_is_taken_over(smoke_grid: Path, tmp_path: Path) -> None:
