@@ -5,7 +5,8 @@
 # cells still running or not yet run are counted or absent. HIQL on pointmaze-large-navigate is
 # hiql-target-new-pointmaze's 5 seeds (b18fb08): its seed 0, re-run in ti-decision-pointmaze-large at
 # 812b68e, gave the same rows bit for bit (every field but wall_time_s), and the re-run counts once.
-# antmaze-large-navigate: every cell from ti-decision-antmaze-large-seeds, run from step 0 on the machine of 2026-12-22.
+# antmaze-large-navigate: every cell from ti-decision-antmaze-large-seeds, each run from step 0 on one machine (-v4990 or -v5701,
+# whose rows agree bit for bit where both ran a cell; the manifest's resume records name each cell's host).
 # The older cells (ti-decision-antmaze-large: HIQL seed 0 finished, categorical seed 0 to 175k, HIQL seed 1 to 50k;
 # -residual: residual seed 0 to 125k) ran on another machine and stay committed as a record only: residual seed 0's
 # 25k row, re-run here at the same revision on the same data and batches, differs in its float training metrics
