@@ -12,7 +12,7 @@
 # 25k row, re-run here at the same revision on the same data and batches, differs in its float training metrics
 # (te_loss 86.3779 against 86.3777) and in its score (14 against 26), so a cell's rows reproduce bit for bit on one
 # machine but not across these two (see ti-decision.md), and HIQL seed 0 is run again here.
-# antmaze-medium-stitch: HIQL and both heads from ti-decision-antmaze-medium-stitch (812b68e, this machine).
+# antmaze-medium-stitch: HIQL and both heads from ti-decision-antmaze-medium-stitch (812b68e, machine -v5701).
 # pointmaze-large-stitch is read from its own run dir (today's data); ti-decision-pointmaze-large's stitch cells
 # trained on the data of 2026-12-18 and stay there as a record only (`@pointmaze-large-navigate`).
 # "categorical (reached 1.0)" is the categorical cells reevaluated with ti_reached_distance=1.0 (an acting-only
