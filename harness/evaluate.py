@@ -109,6 +109,11 @@ def rollout(
     return progress, int(steps.sum())
 
 
+def episode_plan(n_tasks: int, episodes_per_task: int) -> list[tuple[int, int]]:
+    """(task index, episode) of each row of one seed's evaluation batch, in row order: task-major."""
+    return [(i, e) for i in range(n_tasks) for e in range(episodes_per_task)]
+
+
 def wave_size(episodes: int, seeds: int, cap: int | None) -> int:
     """Episodes per seed in one lockstep wave: all of them, or as many as `cap` envs hold for `seeds` seeds
     (at least one)."""
@@ -129,7 +134,7 @@ class Evaluator:
         self.suite, self.task = suite, task
         self.cell_seeds = [cell_seed] if isinstance(cell_seed, int) else list(cell_seed)
         self.eval_tasks = suite.eval_tasks(task)
-        self.plan = [(i, t, e) for i, t in enumerate(self.eval_tasks) for e in range(episodes_per_task)]
+        self.plan = [(i, self.eval_tasks[i], e) for i, e in episode_plan(len(self.eval_tasks), episodes_per_task)]
         self.wave = wave_size(len(self.plan), len(self.cell_seeds), eval_env_cap(suite))
         self.envs = {s: [suite.make_env(task) for _ in range(self.wave)] for s in self.cell_seeds}
         self.count = 0

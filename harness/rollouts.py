@@ -20,7 +20,7 @@ from harness.data.dataset import GoalDataset
 from harness.data.maze import Maze, maze_of, plane_dims
 from harness.data.views import draw_maze_walls, in_wall
 from harness.errors import HarnessError
-from harness.evaluate import episode_seed, rollout_steps
+from harness.evaluate import episode_plan, episode_seed, rollout_steps
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore, cell_of, recorded_cells
 from harness.suite import ReportsSubTasks
@@ -103,9 +103,9 @@ def record_episodes(
     dims = plane_dims(dataset)
     tasks = suite.eval_tasks(cell.task)
     plan = [(k % len(tasks), k // len(tasks)) for k in range(episodes)]
-    # the rows of the evaluation's batch (the Evaluator's layout: task-major), wider where more episodes are asked
-    per_task = max(budget.eval_episodes, -(-episodes // len(tasks)))
-    rows = [i * per_task + e for i, e in plan]
+    # each episode's row of the evaluation's batch, wider where more episodes are asked than it ran
+    layout = episode_plan(len(tasks), max(budget.eval_episodes, -(-episodes // len(tasks))))
+    rows = [layout.index(p) for p in plan]
     evaluation = budget.eval_steps().index(step) if step in budget.eval_steps() else 0
     seeds = [episode_seed(cell.seed, i, e, evaluation) for i, e in plan]
     envs = [suite.make_env(cell.task) for _ in plan]
@@ -120,7 +120,7 @@ def record_episodes(
         jax.random.PRNGKey(seeds[0]),
         recorder=lambda obs, targets, done: frames.append((obs, targets, done)),
         rows=rows,
-        width=per_task * len(tasks),
+        width=len(layout),
     )
     ends = [suite.sub_tasks(env) if isinstance(suite, ReportsSubTasks) else {} for env in envs]
     out = []
