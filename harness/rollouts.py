@@ -37,6 +37,7 @@ class Episode:
     targets: dict[str, np.ndarray]  # name -> (T, 2)
     success_step: int | None
     sub_tasks: dict[str, bool] = field(default_factory=dict)  # a ReportsSubTasks suite's conditions at the end
+    sub_tasks_start: dict[str, bool] = field(default_factory=dict)  # ... and at the start
 
     def summary(self, maze: Maze | None) -> str:
         tail = self.xy[-STALL_WINDOW:]
@@ -57,9 +58,22 @@ class Episode:
                 text += f", {in_wall(t, maze).mean():.0%} in walls"
             parts.append(text)
         if self.sub_tasks:
-            met = [name for name, ok in self.sub_tasks.items() if ok]
-            parts.append(f"sub-tasks met at the end {len(met)}/{len(self.sub_tasks)} ({', '.join(met) or 'none'})")
+            parts.append(sub_tasks_summary(self.sub_tasks_start, self.sub_tasks))
         return "; ".join(parts)
+
+
+def sub_tasks_summary(start: dict[str, bool], end: dict[str, bool]) -> str:
+    """Which of the goal's conditions held at the start and at the end, which the agent made hold and
+    which it undid: a condition the task starts with met is not the agent's doing."""
+
+    def named(which: set[str]) -> str:
+        return ", ".join(name for name in end if name in which) or "none"
+
+    before, after = {n for n, ok in start.items() if ok}, {n for n, ok in end.items() if ok}
+    return (
+        f"sub-tasks met at the start {len(before)}/{len(end)} ({named(before)}), at the end {len(after)}/{len(end)} "
+        f"({named(after)}); made by the agent: {named(after - before)}; undone: {named(before - after)}"
+    )
 
 
 def load_cell(run_dir: Path, cell_id: str) -> tuple[Cell, Budget]:
@@ -93,6 +107,11 @@ def success_steps(progress: np.ndarray, steps: np.ndarray) -> list[int | None]:
     return [int(n) if p >= 1.0 else None for p, n in zip(progress, steps)]
 
 
+def goal_conditions(suite: Any, env: Any) -> dict[str, bool]:
+    """A ReportsSubTasks suite's goal conditions in `env` now; none for other suites."""
+    return suite.sub_tasks(env) if isinstance(suite, ReportsSubTasks) else {}
+
+
 def record_episodes(
     cell: Cell, budget: Budget, state: Any, step: int, episodes: int, dataset: GoalDataset
 ) -> list[Episode]:
@@ -112,6 +131,7 @@ def record_episodes(
     frames: list[tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]] = []
     policy = make_policy(algo, state)
     goals = np.stack([env.reset(tasks[i], s)[1] for env, (i, _), s in zip(envs, plan, seeds)])
+    starts = [goal_conditions(suite, env) for env in envs]  # rollout_steps resets with the same seeds: the same start
     progress, steps = rollout_steps(
         policy,
         envs,
@@ -122,13 +142,13 @@ def record_episodes(
         rows=rows,
         width=len(layout),
     )
-    ends = [suite.sub_tasks(env) if isinstance(suite, ReportsSubTasks) else {} for env in envs]
+    ends = [goal_conditions(suite, env) for env in envs]
     out = []
     for k, ((i, _), row, success) in enumerate(zip(plan, rows, success_steps(progress, steps))):
         alive = [f for f in frames if not f[2][row]]
         xy = np.stack([f[0][row, dims] for f in alive])
         targets = {name: np.stack([f[1][name][row, dims] for f in alive]) for name in (alive[0][1] if alive else {})}
-        out.append(Episode(tasks[i].name, xy, goals[k, dims], targets, success, ends[k]))
+        out.append(Episode(tasks[i].name, xy, goals[k, dims], targets, success, ends[k], starts[k]))
     return out
 
 

@@ -117,7 +117,7 @@ class FetchesData(Protocol):
 @runtime_checkable
 class ReportsSubTasks(Protocol):
     """A suite whose goals are several conditions at once (OGBench's manipulation: each cube, button, drawer,
-    window), so that `harness rollouts` can say which of them an episode ended with met."""
+    window), so that `harness rollouts` can say which of them an episode started and ended with met."""
 
     def sub_tasks(self, env: EvalEnv) -> dict[str, bool]:
         """Each condition of the env's current goal, by name, and whether the env's state meets it now."""

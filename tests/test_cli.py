@@ -336,3 +336,34 @@ def test_rollouts_verdict_is_the_envs_success_signal(
     episodes = rollouts.record_episodes(cell, Budget(200, 100, 1), None, 100, len(tasks), dataset)
     assert [ep.success_step for ep in episodes] == expected
     assert [len(ep.xy) for ep in episodes] == [min(n, _ScriptedEnv.max_episode_steps) for n, _ in tasks]
+
+
+class _SubTaskSuite(_ScriptedSuite):
+    """A scripted suite whose goal has three conditions: `kept` holds throughout, `made` only once the episode
+    has stepped, `undone` only before it has (what `harness rollouts` should credit to the agent)."""
+
+    def sub_tasks(self, env: _ScriptedEnv) -> dict[str, bool]:
+        return {"kept": True, "made": env.t > 0, "undone": env.t == 0}
+
+
+def test_rollouts_say_which_sub_tasks_the_agent_made_and_undid(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A replayed episode's goal conditions at its start (after the evaluation's reset) and at its end: one
+    the task starts with met is not counted as the agent's."""
+    from types import SimpleNamespace
+
+    from harness import rollouts
+    from harness.cell import Budget
+    from harness.results import Cell
+
+    monkeypatch.setattr(rollouts, "get_suite", lambda name: _SubTaskSuite([(3, False)]))
+    monkeypatch.setattr(rollouts, "get_algorithm", lambda name: None)
+    monkeypatch.setattr(rollouts, "make_policy", lambda algo, state: _StillPolicy())
+    dataset = SimpleNamespace(meta={}, goal_index=np.array([0, 1]))
+    cell = Cell("scripted", "scripted-task", "still", 0, "smoke")
+    (episode,) = rollouts.record_episodes(cell, Budget(200, 100, 1), None, 100, 1, dataset)
+    assert episode.sub_tasks_start == {"kept": True, "made": False, "undone": True}
+    assert episode.sub_tasks == {"kept": True, "made": True, "undone": False}
+    assert episode.summary(None).endswith(
+        "sub-tasks met at the start 2/3 (kept, undone), at the end 2/3 (kept, made); "
+        "made by the agent: made; undone: undone"
+    )
