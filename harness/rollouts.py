@@ -20,10 +20,10 @@ from harness.data.dataset import GoalDataset
 from harness.data.maze import Maze, maze_of, plane_dims
 from harness.data.views import draw_maze_walls, in_wall
 from harness.errors import HarnessError
-from harness.evaluate import episode_plan, episode_seed, rollout_steps
+from harness.evaluate import episode_plan, episode_seed, rollout_steps, wave_size
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore, cell_of, recorded_cells
-from harness.suite import ReportsSubTasks
+from harness.suite import EvalTask, ReportsSubTasks, eval_env_cap
 from harness.train import load_checkpoint, make_policy
 
 STALL_WINDOW = 200  # steps over which a position std of ~0 means the agent is stuck
@@ -117,38 +117,57 @@ def record_episodes(
 ) -> list[Episode]:
     """Replay `episodes` evaluation episodes of `cell` at `step` (round-robin over the evaluation
     tasks, with the env seeds its evaluation at that step used, each in the row of the lockstep batch
-    the evaluation ran it in: the evaluation's own episodes)."""
-    suite, algo = get_suite(cell.suite), get_algorithm(cell.algo)
-    dims = plane_dims(dataset)
+    the evaluation ran it in: the evaluation's own episodes). A suite that caps its envs
+    (`CapsEvalEnvs`) is replayed in waves of that many, as its evaluator runs them."""
+    suite = get_suite(cell.suite)
     tasks = suite.eval_tasks(cell.task)
     plan = [(k % len(tasks), k // len(tasks)) for k in range(episodes)]
     # each episode's row of the evaluation's batch, wider where more episodes are asked than it ran
     layout = episode_plan(len(tasks), max(budget.eval_episodes, -(-episodes // len(tasks))))
-    rows = [layout.index(p) for p in plan]
     evaluation = budget.eval_steps().index(step) if step in budget.eval_steps() else 0
-    seeds = [episode_seed(cell.seed, i, e, evaluation) for i, e in plan]
-    envs = [suite.make_env(cell.task) for _ in plan]
+    key = jax.random.PRNGKey(episode_seed(cell.seed, 0, 0, evaluation))  # the evaluation's (Evaluator.episodes)
+    wave = wave_size(len(plan), 1, eval_env_cap(suite))
+    envs = [suite.make_env(cell.task) for _ in range(wave)]
+    policy, dims = make_policy(get_algorithm(cell.algo), state), plane_dims(dataset)
+    out: list[Episode] = []
+    for start in range(0, len(plan), wave):
+        part = plan[start : start + wave]
+        run = [(tasks[i], episode_seed(cell.seed, i, e, evaluation), layout.index((i, e))) for i, e in part]
+        out += record_wave(suite, policy, envs[: len(part)], run, len(layout), key, dims)
+    return out
+
+
+def record_wave(
+    suite: Any,
+    policy: Any,
+    envs: list[Any],
+    run: list[tuple[EvalTask, int, int]],
+    width: int,
+    key: jax.Array,
+    dims: Any,
+) -> list[Episode]:
+    """One lockstep wave: env k runs task, env seed and batch row `run[k]` of a `width`-row batch."""
+    tasks, seeds, rows = ([r[j] for r in run] for j in range(3))
     frames: list[tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]] = []
-    policy = make_policy(algo, state)
-    goals = np.stack([env.reset(tasks[i], s)[1] for env, (i, _), s in zip(envs, plan, seeds)])
+    goals = np.stack([env.reset(t, s)[1] for env, t, s in zip(envs, tasks, seeds)])
     starts = [goal_conditions(suite, env) for env in envs]  # rollout_steps resets with the same seeds: the same start
     progress, steps = rollout_steps(
         policy,
         envs,
-        [tasks[i] for i, _ in plan],
+        tasks,
         seeds,
-        jax.random.PRNGKey(seeds[0]),
+        key,
         recorder=lambda obs, targets, done: frames.append((obs, targets, done)),
         rows=rows,
-        width=len(layout),
+        width=width,
     )
     ends = [goal_conditions(suite, env) for env in envs]
     out = []
-    for k, ((i, _), row, success) in enumerate(zip(plan, rows, success_steps(progress, steps))):
+    for k, (task, row, success) in enumerate(zip(tasks, rows, success_steps(progress, steps))):
         alive = [f for f in frames if not f[2][row]]
         xy = np.stack([f[0][row, dims] for f in alive])
         targets = {name: np.stack([f[1][name][row, dims] for f in alive]) for name in (alive[0][1] if alive else {})}
-        out.append(Episode(tasks[i].name, xy, goals[k, dims], targets, success, ends[k], starts[k]))
+        out.append(Episode(task.name, xy, goals[k, dims], targets, success, ends[k], starts[k]))
     return out
 
 

@@ -84,17 +84,19 @@ def test_wave_size() -> None:
     assert wave_size(10, 1, 25) == 10
 
 
-@pytest.mark.parametrize("episodes", [3, 8])
-def test_a_replay_is_the_evaluations_own_episodes(episodes: int, monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize(("episodes", "cap"), [(3, None), (8, None), (8, 3)])
+def test_a_replay_is_the_evaluations_own_episodes(
+    episodes: int, cap: int | None, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """`harness rollouts` replays each episode in the row the evaluation ran it in, so its outcome is the
-    evaluation's, however many episodes are replayed."""
+    evaluation's, however many episodes are replayed; a capped suite's replay holds at most its cap of envs."""
     from types import SimpleNamespace
 
     from harness import rollouts
     from harness.cell import Budget
     from harness.results import Cell
 
-    suite = _WalkSuite(None)
+    suite = _WalkSuite(cap)
     monkeypatch.setattr(rollouts, "get_suite", lambda name: suite)
     monkeypatch.setattr(rollouts, "get_algorithm", lambda name: None)
     monkeypatch.setattr(rollouts, "make_policy", lambda algo, state: _ShapeDependentPolicy())
@@ -103,7 +105,9 @@ def test_a_replay_is_the_evaluations_own_episodes(episodes: int, monkeypatch: py
     evaluator.count = 1  # the evaluation at step 200
     progress, steps = evaluator.episodes(_ShapeDependentPolicy(), [5])
     dataset = SimpleNamespace(meta={}, goal_index=np.array([0]))
+    suite.made = 0
     replayed = rollouts.record_episodes(Cell("walk", "walk", "any", 5, "smoke"), budget, None, 200, episodes, dataset)
+    assert suite.made == (episodes if cap is None else cap)
     index = [(k % 2) * budget.eval_episodes + k // 2 for k in range(episodes)]  # round-robin over the 2 tasks
     assert [ep.success_step for ep in replayed] == rollouts.success_steps(progress[index], steps[index])
     assert len({ep.success_step for ep in replayed}) > 2
