@@ -12,7 +12,7 @@ OUT=reports/reproduction-tables.md
 present() { for d in "$@"; do if [ -n "$(ls "reports/runs/${d%%:*}/rows" 2>/dev/null)" ]; then printf 'reports/runs/%s ' "$d"; fi; done; }
 # RD-HRL's antmaze-medium cells of main-antmaze-medium ran at the old default (cluster_features goal);
 # main-antmaze-medium-rdhrl-xy reran them at the current one, so the main table takes them from there
-MAIN=$(present main-pointmaze main-antmaze-medium:gcbc,gciql,hiql main-antmaze-medium-rdhrl-xy main-antmaze-large)
+MAIN=$(present main-pointmaze main-antmaze-medium:gcbc,gciql,hiql main-antmaze-medium-rdhrl-xy main-antmaze-large main-manipspace)
 ABLATION=$(present ablation)
 SWEEPS=$(present sweep-n-clusters sweep-fdi sweep-waysteps)
 ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}  # reproduction.md: the two with RD-HRL's largest lead
@@ -34,6 +34,14 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
   echo "## RD-HGCBC against HGCBC"
   echo
   $H report $MAIN --preset hgcbc --algos hgcbc,rdhgcbc --plots $FIG/hgcbc
+  if [ -n "$(ls reports/manipspace-subtasks/*.json 2>/dev/null)" ]; then
+    echo
+    echo "## manipspace: which goal conditions the agents make (final evaluations, replayed)"
+    echo
+    echo 'From the records of `reports/manipspace-subtasks.py replay reports/runs/main-manipspace` (each finished cell; its replay gives its final row'"'"'s score). "needed": conditions unmet at the start; "made": those met at the end; "undone": met at the start, not at the end (means per episode).'
+    echo
+    .venv/bin/python reports/manipspace-subtasks.py table
+  fi
   if [ -n "$ABLATION" ]; then
     echo
     echo "## Ablation table"
