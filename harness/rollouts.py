@@ -20,10 +20,10 @@ from harness.data.dataset import GoalDataset
 from harness.data.maze import Maze, maze_of, plane_dims
 from harness.data.views import draw_maze_walls, in_wall
 from harness.errors import HarnessError
-from harness.evaluate import episode_seed, rollout_steps
+from harness.evaluate import episode_plan, episode_seed, rollout_steps, wave_size
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore, cell_of, recorded_cells
-from harness.suite import ReportsSubTasks
+from harness.suite import EvalTask, ReportsSubTasks, eval_env_cap
 from harness.train import load_checkpoint, make_policy
 
 STALL_WINDOW = 200  # steps over which a position std of ~0 means the agent is stuck
@@ -37,6 +37,7 @@ class Episode:
     targets: dict[str, np.ndarray]  # name -> (T, 2)
     success_step: int | None
     sub_tasks: dict[str, bool] = field(default_factory=dict)  # a ReportsSubTasks suite's conditions at the end
+    sub_tasks_start: dict[str, bool] = field(default_factory=dict)  # ... and at the start
 
     def summary(self, maze: Maze | None) -> str:
         tail = self.xy[-STALL_WINDOW:]
@@ -57,9 +58,22 @@ class Episode:
                 text += f", {in_wall(t, maze).mean():.0%} in walls"
             parts.append(text)
         if self.sub_tasks:
-            met = [name for name, ok in self.sub_tasks.items() if ok]
-            parts.append(f"sub-tasks met at the end {len(met)}/{len(self.sub_tasks)} ({', '.join(met) or 'none'})")
+            parts.append(sub_tasks_summary(self.sub_tasks_start, self.sub_tasks))
         return "; ".join(parts)
+
+
+def sub_tasks_summary(start: dict[str, bool], end: dict[str, bool]) -> str:
+    """Which of the goal's conditions held at the start and at the end, which the agent made hold and
+    which it undid: a condition the task starts with met is not the agent's doing."""
+
+    def named(which: set[str]) -> str:
+        return ", ".join(name for name in end if name in which) or "none"
+
+    before, after = {n for n, ok in start.items() if ok}, {n for n, ok in end.items() if ok}
+    return (
+        f"sub-tasks met at the start {len(before)}/{len(end)} ({named(before)}), at the end {len(after)}/{len(end)} "
+        f"({named(after)}); made by the agent: {named(after - before)}; undone: {named(before - after)}"
+    )
 
 
 def load_cell(run_dir: Path, cell_id: str) -> tuple[Cell, Budget]:
@@ -93,42 +107,67 @@ def success_steps(progress: np.ndarray, steps: np.ndarray) -> list[int | None]:
     return [int(n) if p >= 1.0 else None for p, n in zip(progress, steps)]
 
 
+def goal_conditions(suite: Any, env: Any) -> dict[str, bool]:
+    """A ReportsSubTasks suite's goal conditions in `env` now; none for other suites."""
+    return suite.sub_tasks(env) if isinstance(suite, ReportsSubTasks) else {}
+
+
 def record_episodes(
     cell: Cell, budget: Budget, state: Any, step: int, episodes: int, dataset: GoalDataset
 ) -> list[Episode]:
     """Replay `episodes` evaluation episodes of `cell` at `step` (round-robin over the evaluation
     tasks, with the env seeds its evaluation at that step used, each in the row of the lockstep batch
-    the evaluation ran it in: the evaluation's own episodes)."""
-    suite, algo = get_suite(cell.suite), get_algorithm(cell.algo)
-    dims = plane_dims(dataset)
+    the evaluation ran it in: the evaluation's own episodes). A suite that caps its envs
+    (`CapsEvalEnvs`) is replayed in waves of that many, as its evaluator runs them."""
+    suite = get_suite(cell.suite)
     tasks = suite.eval_tasks(cell.task)
     plan = [(k % len(tasks), k // len(tasks)) for k in range(episodes)]
-    # the rows of the evaluation's batch (the Evaluator's layout: task-major), wider where more episodes are asked
-    per_task = max(budget.eval_episodes, -(-episodes // len(tasks)))
-    rows = [i * per_task + e for i, e in plan]
+    # each episode's row of the evaluation's batch, wider where more episodes are asked than it ran
+    layout = episode_plan(len(tasks), max(budget.eval_episodes, -(-episodes // len(tasks))))
     evaluation = budget.eval_steps().index(step) if step in budget.eval_steps() else 0
-    seeds = [episode_seed(cell.seed, i, e, evaluation) for i, e in plan]
-    envs = [suite.make_env(cell.task) for _ in plan]
+    key = jax.random.PRNGKey(episode_seed(cell.seed, 0, 0, evaluation))  # the evaluation's (Evaluator.episodes)
+    wave = wave_size(len(plan), 1, eval_env_cap(suite))
+    envs = [suite.make_env(cell.task) for _ in range(wave)]
+    policy, dims = make_policy(get_algorithm(cell.algo), state), plane_dims(dataset)
+    out: list[Episode] = []
+    for start in range(0, len(plan), wave):
+        part = plan[start : start + wave]
+        run = [(tasks[i], episode_seed(cell.seed, i, e, evaluation), layout.index((i, e))) for i, e in part]
+        out += record_wave(suite, policy, envs[: len(part)], run, len(layout), key, dims)
+    return out
+
+
+def record_wave(
+    suite: Any,
+    policy: Any,
+    envs: list[Any],
+    run: list[tuple[EvalTask, int, int]],
+    width: int,
+    key: jax.Array,
+    dims: Any,
+) -> list[Episode]:
+    """One lockstep wave: env k runs task, env seed and batch row `run[k]` of a `width`-row batch."""
+    tasks, seeds, rows = ([r[j] for r in run] for j in range(3))
     frames: list[tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]] = []
-    policy = make_policy(algo, state)
-    goals = np.stack([env.reset(tasks[i], s)[1] for env, (i, _), s in zip(envs, plan, seeds)])
+    goals = np.stack([env.reset(t, s)[1] for env, t, s in zip(envs, tasks, seeds)])
+    starts = [goal_conditions(suite, env) for env in envs]  # rollout_steps resets with the same seeds: the same start
     progress, steps = rollout_steps(
         policy,
         envs,
-        [tasks[i] for i, _ in plan],
+        tasks,
         seeds,
-        jax.random.PRNGKey(seeds[0]),
+        key,
         recorder=lambda obs, targets, done: frames.append((obs, targets, done)),
         rows=rows,
-        width=per_task * len(tasks),
+        width=width,
     )
-    ends = [suite.sub_tasks(env) if isinstance(suite, ReportsSubTasks) else {} for env in envs]
+    ends = [goal_conditions(suite, env) for env in envs]
     out = []
-    for k, ((i, _), row, success) in enumerate(zip(plan, rows, success_steps(progress, steps))):
+    for k, (task, row, success) in enumerate(zip(tasks, rows, success_steps(progress, steps))):
         alive = [f for f in frames if not f[2][row]]
         xy = np.stack([f[0][row, dims] for f in alive])
         targets = {name: np.stack([f[1][name][row, dims] for f in alive]) for name in (alive[0][1] if alive else {})}
-        out.append(Episode(tasks[i].name, xy, goals[k, dims], targets, success, ends[k]))
+        out.append(Episode(task.name, xy, goals[k, dims], targets, success, ends[k], starts[k]))
     return out
 
 
