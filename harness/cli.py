@@ -149,7 +149,7 @@ def dry_run_lines(cells: Sequence[Cell], configs: Mapping[str, Any], args: argpa
     from harness.grid import GridOptions, plan_for
 
     budgets = {c.cell_id: budget_for(c, args.steps, args.eval_every, args.eval_episodes) for c in cells}
-    opts = GridOptions(out=Path("."), address=args.address, cpus=args.cpus, gpus=args.gpus)
+    opts = GridOptions(out=Path("."), address=args.address, cpus=args.cpus, gpus=args.gpus, memory_gb=args.memory)
     plan = plan_for(cells, configs, budgets, opts, {})
     costs = plan.costs()
     lines = plan.lines(args.gpus)
@@ -183,6 +183,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         seeds = list(range(args.seeds))
     if not seeds:
         raise HarnessError("no seeds to run: --seeds must be at least 1 (or give --seed-list)")
+    if args.memory < 0:
+        raise HarnessError(f"--memory {args.memory:g}: the memory a cell reserves is 0 GiB or more")
     algos = _csv(args.algos)
     tasks = validate(args.suite, _csv(args.tasks) if args.tasks else None, algos, args.profile)
     if not args.tasks:
@@ -210,6 +212,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         seed_group=args.seed_group,
         take_over=args.take_over,
+        memory_gb=args.memory,
     )
     return run_grid(cells, configs, opts, sys.argv[1:])
 
@@ -304,6 +307,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--address", help="Ray cluster address (ray://host:port or auto); default: local Ray")
     run.add_argument("--cpus", type=float, default=1.0, help="CPUs per cell")
     run.add_argument("--gpus", type=float, default=0.0, help="GPUs per cell")
+    run.add_argument(
+        "--memory",
+        type=float,
+        default=0.0,
+        metavar="GIB",
+        help="memory each cell reserves from Ray, so no node runs more cells than fit in it "
+        "(what cells hold: reports/benchmarks.md, 'Memory per cell'); default 0: none reserved",
+    )
     run.add_argument("--retries", type=int, default=0, help="retry a failed cell this many times")
     run.add_argument("--steps", type=int, help="override the profile's training steps")
     run.add_argument("--eval-every", type=int, help="override the profile's evaluation interval")

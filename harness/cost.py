@@ -248,9 +248,11 @@ def estimate_lines(est: GridEstimate, rates: Rates, where: str, gpus: float) -> 
     return lines
 
 
-def slots_for(cpus_per_cell: float, total: float | None) -> int:
-    """Cells at a time on `total` CPUs at `cpus_per_cell` each (at least one)."""
-    return max(1, math.floor((total or 1) / max(cpus_per_cell, 1e-9)))
+def slots_for(per_cell: Mapping[str, float], total: Mapping[str, float]) -> int:
+    """Cells at a time where `total` holds every resource a cell asks for (`per_cell`, Ray's names: CPU,
+    GPU, memory in bytes), at least one; a resource asked for none of, or that `total` does not know, sets no limit."""
+    fits = [math.floor(total[k] / v) for k, v in per_cell.items() if v > 0 and total.get(k)]
+    return max(1, min(fits, default=1))
 
 
 @dataclass(frozen=True)

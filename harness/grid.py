@@ -267,6 +267,28 @@ class GridOptions:
     quiet: bool = False
     seed_group: int | None = None
     take_over: bool = False  # take over a run dir held by a driver on another host (cannot be checked)
+    memory_gb: float = 0.0  # Ray memory reserved per cell (GiB); 0 reserves none
+
+
+GIB = 2**30
+
+
+def cell_resources(opts: GridOptions) -> dict[str, float]:
+    """What one cell asks Ray for, in Ray's names: its GPUs where it runs on GPUs, else its CPUs, and the
+    memory it reserves (bytes)."""
+    device = {"GPU": opts.gpus} if opts.gpus > 0 else {"CPU": opts.cpus}
+    return {**device, "memory": opts.memory_gb * GIB}
+
+
+def check_memory_fits(memory_gb: float, nodes: Sequence[Mapping[str, Any]]) -> None:
+    """A cell's reservation must fit one live node of the cluster (`ray.nodes()`): Ray would hold the cell
+    back for ever otherwise."""
+    largest = max((n["Resources"].get("memory", 0.0) for n in nodes if n.get("Alive")), default=0.0)
+    if memory_gb * GIB > largest:
+        raise HarnessError(
+            f"--memory {memory_gb:g}: no node of the Ray cluster has {memory_gb:g} GiB for a task (the largest "
+            f"has {largest / GIB:.1f} GiB); lower --memory (0 reserves none) or add a node with more memory"
+        )
 
 
 def _thread_env(cpus: float) -> dict[str, str]:
@@ -307,12 +329,12 @@ def plan_for(
     resources: Mapping[str, float],
 ) -> Plan:
     """The cost model's plan of `cells`: this machine's rates, and as many cells at a time as the Ray
-    cluster's `resources` (this machine's CPUs where none are given) hold at the cells' CPUs or GPUs."""
-    per, kind = (opts.gpus, "GPU") if opts.gpus > 0 else (opts.cpus, "CPU")
-    total = resources.get(kind) if resources else (os.cpu_count() if kind == "CPU" else None)
+    cluster's `resources` (this machine's CPUs where none are given) hold at what a cell asks for
+    (`cell_resources`)."""
+    total = dict(resources) if resources else {"CPU": float(os.cpu_count() or 1)}
     where = f"on the Ray cluster at {opts.address}" if opts.address else "on this machine"
     sizes = {c.cell_id: size_factor(configs[c.cell_id]) for c in cells}
-    return Plan(cells, budgets, sizes, load_rates(), slots_for(per, total), where)
+    return Plan(cells, budgets, sizes, load_rates(), slots_for(cell_resources(opts), total), where)
 
 
 def run_grid(cells: Sequence[Cell], configs: Mapping[str, Any], opts: GridOptions, argv: Sequence[str]) -> int:
@@ -343,6 +365,8 @@ def _drive(
     budgets = {c.cell_id: budget_for(c, opts.train_steps, opts.eval_every, opts.eval_episodes) for c in cells}
     record = {**manifest(cells, configs, budgets, argv), "seed_group": size}  # K: numbers match across K to rounding
     check_resumable(store, record)
+    if todo and opts.memory_gb > 0:
+        check_memory_fits(opts.memory_gb, ray.nodes())
     groups = seed_groups(todo, size)
     plan = plan_for(todo, configs, budgets, opts, ray.cluster_resources() if todo else {})
     for line in plan.lines(opts.gpus, store.root):
@@ -366,7 +390,8 @@ def _drive(
     for c in todo:  # once per distinct (task, prepare, fields it reads)
         if keys[c.cell_id] not in prepared:
             prepared[keys[c.cell_id]] = ray.put(prepare(get_algorithm(c.algo), local[c.task], configs[c.cell_id]))
-    remote = ray.remote(num_cpus=opts.cpus, num_gpus=opts.gpus, max_retries=0)(_group_task)
+    memory = int(opts.memory_gb * GIB) or None
+    remote = ray.remote(num_cpus=opts.cpus, num_gpus=opts.gpus, memory=memory, max_retries=0)(_group_task)
 
     def submit(group: list[Cell]) -> Any:
         c = group[0]

@@ -23,6 +23,7 @@ from harness.cost import (
     size_factor,
     slots_for,
 )
+from harness.grid import GIB, GridOptions, cell_resources
 from harness.results import Cell
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -80,7 +81,18 @@ def test_the_schedule_packs_longest_first_on_the_free_slot() -> None:
     assert (est.cell_s, est.wall_s, est.slots) == (8.0, 4.0, 2)
     assert estimate(costs, 1).wall_s == 8.0 and estimate(costs, 8).wall_s == 3.0
     assert estimate(costs, 8).slots == 4  # no more at a time than there are cells
-    assert slots_for(1, 2) == 2 and slots_for(2, 2) == 1 and slots_for(4, 2) == 1
+    assert slots_for({"CPU": 1}, {"CPU": 2}) == 2 and slots_for({"CPU": 2}, {"CPU": 2}) == 1
+    assert slots_for({"CPU": 4}, {"CPU": 2}) == 1 and slots_for({"GPU": 1}, {"CPU": 2}) == 1  # no GPU known: one
+
+
+def test_a_node_runs_no_more_cells_than_its_memory_holds() -> None:
+    """16 CPUs and 20 GiB of Ray memory: 16 cells that reserve nothing, 2 that reserve 8 GiB each."""
+    node = {"CPU": 16.0, "GPU": 1.0, "memory": 20.0 * GIB}
+    assert slots_for(cell_resources(GridOptions(out=Path("."))), node) == 16
+    assert slots_for(cell_resources(GridOptions(out=Path("."), memory_gb=8)), node) == 2
+    assert (
+        slots_for(cell_resources(GridOptions(out=Path("."), gpus=0.25, memory_gb=4)), node) == 4
+    )  # GPUs: 4, memory: 5
 
 
 def write_run(root: Path, cell_id: str, step: int, train_s: float, wall_s: float) -> None:

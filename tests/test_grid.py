@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from harness import grid
+from harness.errors import HarnessError
 from harness.results import load_failures, load_results
 
 TASKS = "pointmaze-medium-navigate,pointmaze-medium-stitch"
@@ -53,7 +54,9 @@ def rows_of(out: Path) -> dict[str, bytes]:
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory: pytest.TempPathFactory, session_home: Path) -> tuple[Path, subprocess.CompletedProcess]:
     out = tmp_path_factory.mktemp("grid") / "run"
-    proc = harness("run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "1", "--out", str(out), *SMOKE)
+    proc = harness(
+        "run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "1", "--out", str(out), "--memory", "0.25", *SMOKE
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     return out, proc
 
@@ -204,6 +207,7 @@ def test_diverged_cells_and_seeds_fail_alone_and_the_others_finish(tmp_path: Pat
         (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.lr"], "malformed --set"),
         (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.nosuch=1"], "gcbc has no config field 'nosuch'"),
         (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.batch_size=big"], "bad value 'big'"),
+        (["--suite", "pointmaze", "--algos", "gcbc", "--memory", "-1"], "--memory -1: the memory a cell reserves"),
     ],
 )
 def test_bad_input_is_one_clear_line(args: list[str], expected: str, tmp_path: Path) -> None:
@@ -213,6 +217,15 @@ def test_bad_input_is_one_clear_line(args: list[str], expected: str, tmp_path: P
     assert len(lines) == 1 and expected in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr
     assert not (tmp_path / "x").exists()  # nothing written, and a hold taken before a config error released
+
+
+def test_a_reservation_no_node_can_hold_is_refused_before_any_cell_waits_on_it() -> None:
+    """Ray would hold such a cell back for ever; the largest live node is what counts, a dead one is not."""
+    gib = grid.GIB
+    nodes = [{"Alive": True, "Resources": {"memory": 6 * gib}}, {"Alive": False, "Resources": {"memory": 64 * gib}}]
+    grid.check_memory_fits(6, nodes)
+    with pytest.raises(HarnessError, match=r"--memory 8: no node .* has 8 GiB .* \(the largest has 6.0 GiB\)"):
+        grid.check_memory_fits(8, nodes)
 
 
 def _one_line(proc: subprocess.CompletedProcess) -> str:
