@@ -26,12 +26,13 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 from harness.grid import git_revision  # noqa: E402
+from harness.registry import get_algorithm  # noqa: E402
+from harness.report import paired_comparison  # noqa: E402
 from harness.results import ResultsStore, cell_of, recorded_cells  # noqa: E402
 from harness.rollouts import replay  # noqa: E402
 
 RECORDS = ROOT / "reports" / "manipspace-subtasks"
 ALGOS = ("gcbc", "gciql", "hiql", "rdhrl")  # the main table's order
-NAMES = {"gcbc": "GCBC", "gciql": "GC-IQL", "hiql": "HIQL", "rdhrl": "RD-HRL"}
 
 
 def final_row(run_dir: Path, cell_id: str) -> dict:
@@ -108,11 +109,57 @@ def markdown(frame: pd.DataFrame, index: list[str]) -> str:
             "undone": g["undone"].mean().round(2),
         }
     ).reset_index()
-    table["algo"] = table["algo"].map(NAMES)
+    table["algo"] = [get_algorithm(a).display_name for a in table["algo"]]
     head = "| " + " | ".join(table.columns) + " |"
     rule = "|" + "|".join("---" if c in index else "---:" for c in table.columns) + "|"
     body = ["| " + " | ".join(str(v) for v in r) + " |" for r in table.itertuples(index=False)]
     return "\n".join([head, rule, *body])
+
+
+def conditions_markdown(records: list[dict]) -> str:
+    """Per task, algorithm and goal condition: episodes needing it (unmet at the start), made, undone."""
+    rows = []
+    for rec in records:
+        task, algo, _ = rec["cell_id"].split("__")
+        for e in rec["episodes"]:
+            for name, ok in e["start"].items():
+                end = e["end"][name]
+                made, undone = end and not ok, ok and not end
+                rows.append(
+                    {"task": task, "algo": algo, "condition": name, "needed": not ok, "made": made, "undone": undone}
+                )
+    frame = pd.DataFrame(rows)
+    frame["algo"] = pd.Categorical(frame["algo"], [a for a in ALGOS if a in set(frame["algo"])])
+    table = frame.groupby(["task", "algo", "condition"], sort=True, observed=True)[["needed", "made", "undone"]].sum()
+    body = [
+        f"| {t} | {get_algorithm(a).display_name} | {c} | {r.needed} | {r.made} | {r.undone} |"
+        for (t, a, c), r in table.iterrows()
+    ]
+    return "\n".join(
+        ["| task | algo | condition | episodes needing it | made | undone |", "|---|---|---|---:|---:|---:|", *body]
+    )
+
+
+def paired_markdown(frame: pd.DataFrame) -> str:
+    """Each pair of algorithms, per task: the per-seed means of made and undone conditions, paired by seed
+    (`harness.report.paired_comparison`: mean difference, 95 % CI and p of a paired t-test)."""
+    per_seed = frame.groupby(["task", "algo", "seed"], observed=True)[["made", "undone"]].mean().reset_index()
+    per_seed["overrides"] = ""
+    algos = [a for a in ALGOS if a in set(per_seed["algo"])]
+    lines = ["| task | a - b | pairs | made: difference (95 % CI), p | undone: difference (95 % CI), p |"]
+    lines.append("|---|---|---:|---:|---:|")
+    for i, a in enumerate(algos):
+        for b in algos[i + 1 :]:
+            both = per_seed[per_seed["algo"].isin([a, b])]
+            made, undone = (paired_comparison(both.rename(columns={m: "score"}), a, b) for m in ("made", "undone"))
+            for m, u in zip(made.itertuples(), undone.itertuples()):
+                name = f"{get_algorithm(a).display_name} - {get_algorithm(b).display_name}"
+                lines.append(f"| {m.task} | {name} | {m.pairs} | {_paired(m)} | {_paired(u)} |")
+    return "\n".join(lines)
+
+
+def _paired(line: object) -> str:
+    return f"{line.mean_diff:+.2f} [{line.ci_low:+.2f}, {line.ci_high:+.2f}], p = {line.p_value:.3f}"
 
 
 def cmd_table() -> None:
@@ -126,6 +173,10 @@ def cmd_table() -> None:
     print(markdown(frame, ["task", "algo"]))
     print("\nPer evaluation task:\n")
     print(markdown(frame, ["task", "eval_task", "algo"]))
+    print("\nPer goal condition (counts over every final-evaluation episode of every seed):\n")
+    print(conditions_markdown(records))
+    print("\nMade and undone conditions per episode, per-seed means paired by seed:\n")
+    print(paired_markdown(frame.assign(algo=frame["algo"].astype(str))))
     revs = sorted({r["git_revision"] for r in records})
     print(f"\nReplayed at {', '.join(revs)} from {', '.join(sorted({'reports/runs/' + r['run'] for r in records}))}.")
 
