@@ -17,8 +17,10 @@ import itertools
 import json
 import os
 import platform
+import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -300,9 +302,29 @@ def _thread_env(cpus: float) -> dict[str, str]:
     return env
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+@contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """While the block runs, SIGTERM (`kill`, a scheduler's preemption) stops the driver as Ctrl-C does: the
+    block's cleanup runs and the CLI says how to resume. `ray.init` puts in a SIGTERM handler of its own
+    (exit 1, no word of resuming), so this goes in after it; the previous handler comes back at the end."""
+    if threading.current_thread() is not threading.main_thread():  # only the main thread may set handlers
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 @contextmanager
 def local_ray(opts: GridOptions, needed: bool) -> Iterator[None]:
-    """Ray for the grid's cells while the block runs (none where nothing is left to run)."""
+    """Ray for the grid's cells while the block runs (none where nothing is left to run); SIGTERM
+    interrupts the block (`sigterm_as_interrupt`), and Ray shuts down either way."""
     if not needed:
         yield
         return
@@ -316,7 +338,8 @@ def local_ray(opts: GridOptions, needed: bool) -> Iterator[None]:
         runtime_env={"env_vars": _thread_env(opts.cpus)},
     )
     try:
-        yield
+        with sigterm_as_interrupt():
+            yield
     finally:
         ray.shutdown()
 

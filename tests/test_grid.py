@@ -1,5 +1,6 @@
-"""`harness run`: a smoke grid completes cleanly, survives SIGKILL, isolates failing cells, rejects bad input,
-holds its run dir against a second driver and records each cell's data and the package set."""
+"""`harness run`: a smoke grid completes cleanly, survives SIGKILL, stops on SIGTERM with a resume hint,
+isolates failing cells, rejects bad input, holds its run dir against a second driver and records each
+cell's data and the package set."""
 
 from __future__ import annotations
 
@@ -170,6 +171,35 @@ def test_a_held_then_killed_grid_refuses_a_second_driver_resumes_and_repeats_its
     # (smoke scores are mostly 0 in both runs, so the scores alone would prove little)
     metrics = [tuple(sorted((f, v) for f, v in row.items() if f.startswith("metric/"))) for row in again.values()]
     assert all(metrics) and len(set(metrics)) == len(metrics), metrics
+
+
+def test_sigterm_interrupts_the_block_as_ctrl_c_does_and_the_handler_comes_back() -> None:
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(KeyboardInterrupt), grid.sigterm_as_interrupt():
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler raises at once; reaching the end of the sleep fails the test
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
+@pytest.mark.slow  # ~1-2 min: a smoke grid on a local Ray, stopped part-way and resumed
+def test_a_sigterm_stops_the_driver_with_a_resume_hint_and_the_rerun_finishes(
+    tmp_path: Path, session_home: Path
+) -> None:
+    """SIGTERM to the driver alone (as `kill PID` or a scheduler sends it, after `ray.init` put in its own
+    handler): the driver shuts its Ray down, says how to resume and exits 130; the same command finishes."""
+    out = tmp_path / "terminated"
+    args = ["run", "--tasks", TASKS, "--algos", "gcbc,hgcbc", "--seeds", "1", "--out", str(out), "--cpus", "1", *SMOKE]
+    first = subprocess.Popen([sys.executable, "-m", "harness.cli", *args], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and not list((out / "done").glob("*.json")):
+        time.sleep(0.5)
+    first.send_signal(signal.SIGTERM)
+    stderr = first.communicate(timeout=120)[1]
+    assert first.returncode == 130, stderr[-2000:]
+    assert stderr.splitlines()[-1] == "harness: interrupted; re-run the same command to resume"
+    assert not (out / "driver.json").exists() and len(list((out / "done").glob("*.json"))) < 4
+    resumed = harness(*args)
+    assert resumed.returncode == 0 and len(list((out / "done").glob("*.json"))) == 4, resumed.stderr[-2000:]
 
 
 def test_diverged_cells_and_seeds_fail_alone_and_the_others_finish(tmp_path: Path, session_home: Path) -> None:

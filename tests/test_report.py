@@ -398,6 +398,18 @@ def test_paired_comparison_is_a_paired_t_test(run_dir: Path) -> None:
     )
 
 
+def test_statistics_leave_unfinished_cells_out(run_dir: Path) -> None:
+    store = ResultsStore(run_dir)
+    for algo, score in (("rdhrl", 0.0), ("hiql", 100.0), ("gciql", 50.0)):  # seed 3 still running
+        store.write_row(Row(Cell("pointmaze", MEDIUM, algo, 3, "smoke"), 500, score, False))
+    text = report.render_report([run_dir], ReportOptions(reps=200))
+    assert "| pointmaze-medium-navigate | 3 | 2.7 [" in text  # seeds 0-2 paired, not the running seed 3
+    assert "Finished cells only: 3 unfinished cell(s) (†) left out of these statistics." in text
+    aggregate = text.split("Aggregate over")[1].split("Probability of improvement")[0]
+    assert "GC-IQL" not in aggregate and "| HIQL | 2 |" in aggregate  # no finished GC-IQL cell: no statistics
+    assert "| GC-IQL" in text.split("Aggregate over")[0]  # ... but its running cell is in the table, marked
+
+
 # -------------------------------------------------------------------------------------- report and plots
 
 

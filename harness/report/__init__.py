@@ -17,7 +17,8 @@ Conventions, stated once:
   (a sweep preset: one algorithm's overrides); `ReportOptions.algos` (`--algos`) chooses and orders them.
 - Seeds of a failed cell (failed/<cell>.json, and no final row in any run dir) are left out of the mean;
   a cell with failed, missing or unfinished seeds carries a † footnote such as "n=3/5 seeds, 2 failed".
-  Unfinished = no final evaluation yet: its latest evaluation (mode "final") is used and counted.
+  Unfinished = no final evaluation yet: its latest evaluation (mode "final") is used and counted in the table;
+  the statistics (aggregates, probability of improvement, paired tests) use finished cells only.
 - A cell comes from one run dir: `load_results` refuses a cell found in two (it would be scored best-of-two
   or pooled); `DIR:ALGO,ALGO` takes only some algorithms' cells from a dir.
 - The cells of one (task, column) were trained on the same data: cells whose manifests record different

@@ -163,7 +163,7 @@ def _interval(estimate: float, low: float, high: float, decimals: int) -> str:
     return f"{estimate:.{decimals}f} [{low:.{decimals}f}, {high:.{decimals}f}]"
 
 
-def _aggregate_grid(intervals: pd.DataFrame, names: Mapping[str, str], reps: int) -> Grid:
+def _aggregate_grid(intervals: pd.DataFrame, names: Mapping[str, str], reps: int, unfinished: int) -> Grid:
     est = intervals.set_index(["algo", "metric"])
     body = [
         [display_label(k, names), str(est.loc[(k, "IQM"), "runs"])]
@@ -175,6 +175,8 @@ def _aggregate_grid(intervals: pd.DataFrame, names: Mapping[str, str], reps: int
         f"trimmed mean over all runs and tasks; 95% stratified-bootstrap percentile CIs, {reps} resamples. "
         "A column with unequal seed counts uses its smallest per-task count (lowest seed ids)."
     )
+    if unfinished:  # a still-running cell's latest score is not a result: these statistics leave it out
+        caption += f" Finished cells only: {unfinished} unfinished cell(s) (†) left out of these statistics."
     return caption, ["algo", "runs per task", "IQM (95% CI)", "Mean (95% CI)"], body
 
 
@@ -218,16 +220,21 @@ def stats_grids(
     names: Mapping[str, str],
     reps: int,
 ) -> tuple[list[Grid], pd.DataFrame | None]:
-    """The statistics tables of a report (none if no task has every column), and the aggregate intervals.
+    """The statistics tables of a report over its finished cells, for the columns that have one (none if no
+    task has every such column), and the aggregate intervals.
 
     Aggregate IQM/mean for every column; with the preset's (x, y) comparison present, P(x > each other
-    column) and the paired x - y differences too."""
-    if not _common_tasks(with_keys(clean), keys):
+    column) and the paired x - y differences too. Unfinished cells (no final evaluation yet) are left out
+    and counted in the aggregate's caption: their scores are the table's († marked), not a result to test."""
+    finished = clean[clean["finished"]]
+    keyed = with_keys(finished)
+    keys = [k for k in keys if (keyed["key"] == k).any()]  # a column with no finished cell has no statistics
+    if not _common_tasks(keyed, keys):
         return [], None
-    intervals = aggregate_intervals(clean, keys, reps=reps)
-    grids = [_aggregate_grid(intervals, names, reps)]
+    intervals = aggregate_intervals(finished, keys, reps=reps)
+    grids = [_aggregate_grid(intervals, names, reps, int((~clean["finished"]).sum()))]
     if comparison is not None and set(comparison) <= set(keys):
         x, y = comparison
-        poi = probability_of_improvement(clean, x, [k for k in keys if k != x], reps=reps)
-        grids += [_improvement_grid(poi, names), _paired_grid(paired_comparison(clean, x, y), names)]
+        poi = probability_of_improvement(finished, x, [k for k in keys if k != x], reps=reps)
+        grids += [_improvement_grid(poi, names), _paired_grid(paired_comparison(finished, x, y), names)]
     return grids, intervals
