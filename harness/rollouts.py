@@ -32,7 +32,7 @@ STALL_WINDOW = 200  # steps over which a position std of ~0 means the agent is s
 @dataclass
 class Episode:
     task: str
-    xy: np.ndarray  # (T, 2) positions, one per step before acting
+    xy: np.ndarray  # (T, 2) positions, one per step before acting (record_episodes' dims: (T, len(dims)))
     goal_xy: np.ndarray  # (2,)
     targets: dict[str, np.ndarray]  # name -> (T, 2)
     success_step: int | None
@@ -113,12 +113,19 @@ def goal_conditions(suite: Any, env: Any) -> dict[str, bool]:
 
 
 def record_episodes(
-    cell: Cell, budget: Budget, state: Any, step: int, episodes: int, dataset: GoalDataset
+    cell: Cell,
+    budget: Budget,
+    state: Any,
+    step: int,
+    episodes: int,
+    dataset: GoalDataset,
+    dims: Any = None,
 ) -> list[Episode]:
     """Replay `episodes` evaluation episodes of `cell` at `step` (round-robin over the evaluation
     tasks, with the env seeds its evaluation at that step used, each in the row of the lockstep batch
     the evaluation ran it in: the evaluation's own episodes). A suite that caps its envs
-    (`CapsEvalEnvs`) is replayed in waves of that many, as its evaluator runs them."""
+    (`CapsEvalEnvs`) is replayed in waves of that many, as its evaluator runs them. `dims`: the observation
+    dims an Episode keeps of its states, goal and targets (default: the plane's, `plane_dims`)."""
     suite = get_suite(cell.suite)
     tasks = suite.eval_tasks(cell.task)
     plan = [(k % len(tasks), k // len(tasks)) for k in range(episodes)]
@@ -128,7 +135,7 @@ def record_episodes(
     key = jax.random.PRNGKey(episode_seed(cell.seed, 0, 0, evaluation))  # the evaluation's (Evaluator.episodes)
     wave = wave_size(len(plan), 1, eval_env_cap(suite))
     envs = [suite.make_env(cell.task) for _ in range(wave)]
-    policy, dims = make_policy(get_algorithm(cell.algo), state), plane_dims(dataset)
+    policy, dims = make_policy(get_algorithm(cell.algo), state), plane_dims(dataset) if dims is None else dims
     out: list[Episode] = []
     for start in range(0, len(plan), wave):
         part = plan[start : start + wave]
@@ -215,11 +222,17 @@ def plot_episodes(episodes: list[Episode], maze: Maze | None, title: str, out: P
 
 
 def replay(
-    run_dir: Path, cell_id: str, step: int | None, episodes: int | None = None, acting: dict[str, Any] | None = None
+    run_dir: Path,
+    cell_id: str,
+    step: int | None,
+    episodes: int | None = None,
+    acting: dict[str, Any] | None = None,
+    dims: Any = None,
 ) -> tuple[list[Episode], Maze | None, int]:
     """A cell's checkpoint at `step` (None: the latest) replayed on `episodes` evaluation episodes (None:
     all its evaluation's episodes); with the task's maze and the checkpoint's step. `acting` replaces
-    config fields that only acting reads (`Algorithm.acting_config`: an acting rule tried on trained parameters)."""
+    config fields that only acting reads (`Algorithm.acting_config`: an acting rule tried on trained parameters);
+    `dims` as `record_episodes` has it (`slice(None)`: every dim)."""
     cell, budget = load_cell(run_dir, cell_id)
     state, saved_step = load_state(ResultsStore(run_dir), cell, step)
     if acting:
@@ -228,7 +241,8 @@ def replay(
     dataset = suite.dataset(cell.task, cell.profile)
     if episodes is None:
         episodes = budget.eval_episodes * len(suite.eval_tasks(cell.task))
-    return record_episodes(cell, budget, state, saved_step, episodes, dataset), maze_of(dataset.meta), saved_step
+    recorded = record_episodes(cell, budget, state, saved_step, episodes, dataset, dims)
+    return recorded, maze_of(dataset.meta), saved_step
 
 
 def rollouts_report(run_dir: Path, cell_id: str, step: int | None, episodes: int, out: Path) -> str:

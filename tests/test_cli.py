@@ -367,3 +367,5 @@ def test_rollouts_say_which_sub_tasks_the_agent_made_and_undid(monkeypatch: pyte
         "sub-tasks met at the start 2/3 (kept, undone), at the end 2/3 (kept, made); "
         "made by the agent: made; undone: undone"
     )
+    (kept,) = rollouts.record_episodes(cell, Budget(200, 100, 1), None, 100, 1, dataset, dims=[1])
+    assert kept.xy.shape == (3, 1) and kept.goal_xy.shape == (1,)  # the dims asked for, not the plane's two
