@@ -12,7 +12,8 @@ writes reports/manipspace-ti-targets/CELL-STEP.json and prints it as Markdown:
   held-out dataset states, the episodes' goals, the agent's states and g^TI (every 10th step of each);
 - the dims on which g^TI is farthest from the state it was set in (mean |g^TI - s| / std);
 - per cell (the RD-HRL cell and each `--compare` cell, the same episodes): the effector's path length and how
-  much each object moved (summed absolute change of the cube's xyz, the button states, drawer and window).
+  much each object moved (summed absolute change of the cube's xyz, the button states, drawer and window), and
+  the RD-HRL cell minus each `--compare` cell paired by episode (mean difference, 95% CI, paired t-test p).
 Checkpoints are not committed, so it runs where the grid ran.
 """
 
@@ -24,12 +25,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 from sklearn.neighbors import NearestNeighbors
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 from harness.grid import git_revision  # noqa: E402
 from harness.registry import get_suite  # noqa: E402
+from harness.report import POOLED, paired_comparison  # noqa: E402
 from harness.rollouts import Episode, load_cell, replay  # noqa: E402
 from suites.manipspace import parse_task  # noqa: E402
 
@@ -74,19 +77,39 @@ def nearest(reference: np.ndarray, dims: list[int], scale: np.ndarray, points: n
     return [round(float(v), 2) for v in np.percentile(dist, [50, 90])]
 
 
-def activity(episodes: list[Episode], groups: dict[str, list[int]]) -> dict[str, float]:
-    """Means per episode: the effector's path length and each object group's summed absolute change."""
+def per_episode(episodes: list[Episode], groups: dict[str, list[int]]) -> dict[str, np.ndarray]:
+    """Per episode: success, the effector's path length and each object group's summed absolute change."""
 
     def moved(e: Episode, dims: list[int]) -> float:
         return float(np.abs(np.diff(e.xy[:, dims], axis=0)).sum())
 
-    out = {"success %": 100.0 * np.mean([e.success_step is not None for e in episodes])}
-    out["effector path"] = float(
-        np.mean([np.linalg.norm(np.diff(e.xy[:, EFFECTOR], axis=0), axis=1).sum() for e in episodes])
+    out = {"success %": np.array([100.0 * (e.success_step is not None) for e in episodes])}
+    out["effector path"] = np.array(
+        [np.linalg.norm(np.diff(e.xy[:, EFFECTOR], axis=0), axis=1).sum() for e in episodes]
     )
-    out |= {g: float(np.mean([moved(e, d) for e in episodes])) for g, d in groups.items()}
-    out |= {f"episodes moving {g}": int(sum(moved(e, d) > 1e-3 for e in episodes)) for g, d in groups.items()}
+    return out | {g: np.array([moved(e, d) for e in episodes]) for g, d in groups.items()}
+
+
+def activity(measures: dict[str, np.ndarray]) -> dict[str, float]:
+    """Means per episode of `per_episode`'s measures, and in how many episodes each object group moved."""
+    out = {k: float(v.mean()) for k, v in measures.items()}
+    groups = [k for k in measures if k not in ("success %", "effector path")]
+    out |= {f"episodes moving {g}": int((measures[g] > 1e-3).sum()) for g in groups}
     return {k: round(v, 3) for k, v in out.items()}
+
+
+def paired_by_episode(mine: dict[str, np.ndarray], theirs: dict[str, np.ndarray]) -> dict[str, list[float]]:
+    """Per measure, mine - theirs over the same episodes (same evaluation task and env seed): the mean
+    difference, its 95% CI and the p-value of a paired t-test (`harness.report.paired_comparison`)."""
+    rows = [
+        {"task": m, "algo": who, "overrides": "", "seed": k, "score": float(v)}
+        for who, measures in (("a", mine), ("b", theirs))
+        for m, values in measures.items()
+        for k, v in enumerate(values)
+    ]
+    lines = paired_comparison(pd.DataFrame(rows), "a", "b")
+    lines = lines[lines["task"] != POOLED].set_index("task")
+    return {m: [round(float(x), 4) for x in lines.loc[m, ["mean_diff", "ci_low", "ci_high", "p_value"]]] for m in mine}
 
 
 def target_record(episodes: list[Episode], observations: np.ndarray, goal_dims: list[int], task: str) -> dict:
@@ -126,6 +149,9 @@ def markdown(record: dict) -> str:
     columns = list(next(iter(record["activity"].values())))
     lines += ["", "| cell | " + " | ".join(columns) + " |", "|---|" + "---:|" * len(columns)]
     lines += [f"| {c} | " + " | ".join(str(a[k]) for k in columns) + " |" for c, a in record["activity"].items()]
+    for other, tests in record["paired_by_episode"].items():
+        lines += ["", f"{record['cell_id']} - {other}, paired by episode: mean difference [95% CI], p (paired t-test)"]
+        lines += [f"- {m}: {d:+.2f} [{lo:+.2f}, {hi:+.2f}], p = {p:.3g}" for m, (d, lo, hi, p) in tests.items()]
     return "\n".join(lines)
 
 
@@ -150,11 +176,14 @@ def main() -> None:
         "episodes": len(episodes),
         "git_revision": git_revision(ROOT),
         **target_record(episodes, np.asarray(dataset.observations), dataset.meta["feature_sets"]["task"], cell.task),
-        "activity": {args.cell: activity(episodes, groups)},
+        "activity": {args.cell: activity(mine := per_episode(episodes, groups))},
+        "paired_by_episode": {},
     }
     for other in args.compare:
         theirs, _, their_step = replay(run_dir, other, args.step, args.episodes, dims=every)
-        record["activity"][f"{other} (step {their_step})"] = activity(theirs, groups)
+        name = f"{other} (step {their_step})"
+        record["activity"][name] = activity(measures := per_episode(theirs, groups))
+        record["paired_by_episode"][name] = paired_by_episode(mine, measures)
     RECORDS.mkdir(exist_ok=True)
     out = RECORDS / f"{args.cell}-{step}.json"
     out.write_text(json.dumps(record, indent=1) + "\n")
