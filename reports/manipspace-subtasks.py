@@ -159,8 +159,9 @@ def paired_markdown(frame: pd.DataFrame) -> str:
 
 
 def _paired(line: object) -> str:
-    if line.pairs < 2:  # no spread to test
-        return f"{line.mean_diff:+.2f} (1 pair: no test)"
+    if pd.isna(line.p_value):  # paired_comparison: one pair, or every difference the same
+        why = "1 pair" if line.pairs < 2 else "every difference the same"
+        return f"{line.mean_diff:+.2f} ({why}: no test)"
     return f"{line.mean_diff:+.2f} [{line.ci_low:+.2f}, {line.ci_high:+.2f}], p = {line.p_value:.3f}"
 
 

@@ -70,11 +70,16 @@ def object_groups(task: str) -> dict[str, list[int]]:
     return {g: d for g, d in groups.items() if d}
 
 
-def nearest(reference: np.ndarray, dims: list[int], scale: np.ndarray, points: np.ndarray) -> list[float]:
-    """Median and 90th percentile of each point's distance to its nearest reference state on `dims` (std units)."""
+def nearest(
+    reference: np.ndarray, dims: list[int], scale: np.ndarray, points: dict[str, np.ndarray]
+) -> dict[str, list[float]]:
+    """Per set of points: the median and 90th percentile of each point's distance to its nearest reference
+    state on `dims` (std units); one index over the reference for all of them."""
     index = NearestNeighbors(n_neighbors=1).fit(reference[:, dims] / scale[dims])
-    dist = index.kneighbors(points[:, dims] / scale[dims])[0][:, 0]
-    return [round(float(v), 2) for v in np.percentile(dist, [50, 90])]
+    return {
+        name: [round(float(v), 2) for v in np.percentile(index.kneighbors(p[:, dims] / scale[dims])[0][:, 0], [50, 90])]
+        for name, p in points.items()
+    }
 
 
 def per_episode(episodes: list[Episode], groups: dict[str, list[int]]) -> dict[str, np.ndarray]:
@@ -125,10 +130,8 @@ def target_record(episodes: list[Episode], observations: np.ndarray, goal_dims: 
         "g^TI": np.concatenate([e.targets["g^TI"][::EVERY] for e in episodes]),
     }
     every = list(range(observations.shape[1]))
-    distances = {
-        name: {"goal dims": nearest(reference, goal_dims, scale, p), "all dims": nearest(reference, every, scale, p)}
-        for name, p in points.items()
-    }
+    on_goal, on_all = nearest(reference, goal_dims, scale, points), nearest(reference, every, scale, points)
+    distances = {name: {"goal dims": on_goal[name], "all dims": on_all[name]} for name in points}
     targets = np.concatenate([e.targets["g^TI"] for e in episodes])
     states = np.concatenate([e.xy for e in episodes])
     gap = np.abs(targets - states).mean(axis=0) / scale
@@ -137,6 +140,13 @@ def target_record(episodes: list[Episode], observations: np.ndarray, goal_dims: 
         "nearest_dataset_state": distances,
         "largest_gaps": [[names[i], round(float(gap[i]), 2)] for i in np.argsort(-gap)[:8]],
     }
+
+
+def paired_text(diff: float, low: float, high: float, p: float) -> str:
+    """ "+1.00 [+0.20, +1.80], p = 0.0123"; without a p-value (every episode's difference the same): no test."""
+    if np.isnan(p):
+        return f"{diff:+.2f} (every difference the same: no test)"
+    return f"{diff:+.2f} [{low:+.2f}, {high:+.2f}], p = {p:.3g}"
 
 
 def markdown(record: dict) -> str:
@@ -151,7 +161,7 @@ def markdown(record: dict) -> str:
     lines += [f"| {c} | " + " | ".join(str(a[k]) for k in columns) + " |" for c, a in record["activity"].items()]
     for other, tests in record["paired_by_episode"].items():
         lines += ["", f"{record['cell_id']} - {other}, paired by episode: mean difference [95% CI], p (paired t-test)"]
-        lines += [f"- {m}: {d:+.2f} [{lo:+.2f}, {hi:+.2f}], p = {p:.3g}" for m, (d, lo, hi, p) in tests.items()]
+        lines += [f"- {m}: " + paired_text(d, lo, hi, p) for m, (d, lo, hi, p) in tests.items()]
     return "\n".join(lines)
 
 
