@@ -1,0 +1,127 @@
+"""Does RD-HRL fail on a manipspace task because g^TI is not a state the data holds? Its g^TI moved onto the data.
+
+  nice -n 10 .venv/bin/python reports/manipspace-ti-projection.py reports/runs/main-manipspace \\
+      scene-play__rdhrl__seed0 --compare scene-play__hiql__seed0
+
+`manipspace-ti-targets.py` finds the TI head's g^TI (a Gaussian mean) off the data. This replays the cell's final
+evaluation episodes (`harness.rollouts.replay`: the evaluation's env seeds and batch rows) with every g^TI replaced,
+as it is planned, by the nearest region entry state of the data (the states TI is trained to predict, Eq. 10; each
+dim divided by its std over the entries; a diagnostic of the trained parameters, not an RD-HRL variant), and
+writes reports/manipspace-ti-projection/CELL-STEP.json in `manipspace-subtasks.py`'s record format. It prints,
+paired by episode (`harness.report.paired_comparison`: mean difference, 95 % CI, paired t-test p), success and the
+goal conditions made and undone of the projected agent minus the cell as it acted (its `manipspace-subtasks/`
+record) and minus each `--compare` cell's record. Checkpoints are not committed, so it runs where the grid ran.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+from algorithms.rdhrl import acting  # noqa: E402
+from harness.grid import git_revision  # noqa: E402
+from harness.report import POOLED, paired_comparison  # noqa: E402
+from harness.rollouts import replay  # noqa: E402
+
+RECORDS = ROOT / "reports" / "manipspace-ti-projection"
+SUBTASKS = ROOT / "reports" / "manipspace-subtasks"
+_spec = importlib.util.spec_from_file_location("manipspace_subtasks", ROOT / "reports" / "manipspace-subtasks.py")
+subtasks = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(subtasks)
+MEASURES = ("success", "made", "undone")
+
+
+def nearest_entry(entries: jax.Array, points: jax.Array) -> jax.Array:
+    """Each point's nearest entry state, each dim divided by its std over the entries."""
+    scale = entries.std(0) + 1e-6
+    e, p = entries / scale, points / scale
+    d = jnp.square(p).sum(-1)[:, None] - 2.0 * p @ e.T + jnp.square(e).sum(-1)[None, :]
+    return entries[d.argmin(-1)]
+
+
+def projected_decision_target(state, obs, goal, key, temperature, exclude=None):  # noqa: ANN001, ANN201
+    """`acting.decision_target` with its g^TI moved onto the nearest region entry state."""
+    g_ti, classes = ORIGINAL(state, obs, goal, key, temperature, exclude)
+    return nearest_entry(state.constants["entry_states"], g_ti), classes
+
+
+ORIGINAL = acting.decision_target
+
+
+def replay_projected(run_dir: Path, cell_id: str) -> dict:
+    """The cell's final evaluation episodes acted with the projected g^TI, as a `manipspace-subtasks` record."""
+    row = subtasks.final_row(run_dir, cell_id)
+    acting.decision_target = projected_decision_target
+    try:
+        episodes, _, step = replay(run_dir, cell_id, row["step"])
+    finally:
+        acting.decision_target = ORIGINAL
+    return {
+        "cell_id": cell_id,
+        "run": run_dir.name,  # under reports/runs/
+        "step": step,
+        "row_score": row["score"],
+        "projected": "g^TI -> nearest region entry state (std units over the entries)",
+        "git_revision": git_revision(ROOT),
+        "episodes": [
+            {"task": e.task, "success_step": e.success_step, "start": e.sub_tasks_start, "end": e.sub_tasks}
+            for e in episodes
+        ],
+    }
+
+
+def by_episode(frame: pd.DataFrame, label: str, measure: str) -> pd.DataFrame:
+    """`paired_comparison`'s input with each episode as a "seed": one measure of one agent."""
+    return pd.DataFrame(
+        {"algo": label, "task": POOLED, "seed": range(len(frame)), "overrides": "", "score": frame[measure]}
+    )
+
+
+def paired_lines(projected: dict, other: dict, name: str) -> list[str]:
+    """Projected minus `other`, paired by episode (the same evaluation episodes, in the same order)."""
+    a, b = subtasks.episodes_frame([projected]), subtasks.episodes_frame([other])
+    if list(a["eval_task"]) != list(b["eval_task"]):
+        raise SystemExit(f"{other['cell_id']}'s record holds other episodes than the replay's")
+    lines = []
+    for measure in MEASURES:
+        frame = pd.concat([by_episode(f, label, measure) for label, f in (("projected", a), ("other", b))])
+        line = next(paired_comparison(frame, "projected", "other").itertuples())
+        lines.append(
+            f"| {name} | {measure} | {a[measure].mean():.2f} | {b[measure].mean():.2f} | {line.pairs} | "
+            + subtasks._paired(line)
+            + " |"
+        )
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("cell_id")
+    parser.add_argument("--compare", action="append", default=[], help="another cell with a manipspace-subtasks record")
+    args = parser.parse_args()
+    run_dir = args.run_dir.resolve()
+    record = replay_projected(run_dir, args.cell_id)
+    RECORDS.mkdir(exist_ok=True)
+    out = RECORDS / f"{args.cell_id}-{record['step']}.json"
+    out.write_text(json.dumps(record, indent=1) + "\n")
+    print(f"{args.cell_id} at step {record['step']}, g^TI projected onto the data: wrote {out.relative_to(ROOT)}\n")
+    print("| projected minus | measure | projected | other | pairs | difference (95 % CI), p |")
+    print("|---|---|---:|---:|---:|---:|")
+    for cell_id in [args.cell_id, *args.compare]:
+        other = json.loads((SUBTASKS / f"{cell_id}.json").read_text())
+        print("\n".join(paired_lines(record, other, cell_id + (" as it acted" if cell_id == args.cell_id else ""))))
+    print(f"\nReplayed at {record['git_revision']} from reports/runs/{record['run']}.")
+
+
+if __name__ == "__main__":
+    main()
