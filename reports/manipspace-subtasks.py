@@ -29,7 +29,7 @@ from harness.grid import git_revision  # noqa: E402
 from harness.registry import get_algorithm  # noqa: E402
 from harness.report import paired_comparison  # noqa: E402
 from harness.results import ResultsStore, cell_of, recorded_cells  # noqa: E402
-from harness.rollouts import replay  # noqa: E402
+from harness.rollouts import Episode, replay  # noqa: E402
 
 RECORDS = ROOT / "reports" / "manipspace-subtasks"
 ALGOS = ("gcbc", "gciql", "hiql", "rdhrl")  # the main table's order
@@ -48,6 +48,11 @@ def replay_cell(run_dir: Path, cell_id: str) -> dict:
     successes = 100.0 * sum(e.success_step is not None for e in episodes) / len(episodes)
     if abs(successes - row["score"]) > 1e-9:
         raise SystemExit(f"{cell_id}: the replay scores {successes} at step {step}, its row {row['score']}")
+    return record(run_dir, cell_id, row, step, episodes)
+
+
+def record(run_dir: Path, cell_id: str, row: dict, step: int, episodes: list[Episode]) -> dict:
+    """A replay's record: each episode's evaluation task, success step and goal conditions at the start and end."""
     return {
         "cell_id": cell_id,
         "run": run_dir.name,  # under reports/runs/

@@ -28,7 +28,6 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 from algorithms.rdhrl import acting  # noqa: E402
-from harness.grid import git_revision  # noqa: E402
 from harness.report import POOLED, paired_comparison  # noqa: E402
 from harness.rollouts import replay  # noqa: E402
 
@@ -65,18 +64,8 @@ def replay_projected(run_dir: Path, cell_id: str) -> dict:
         episodes, _, step = replay(run_dir, cell_id, row["step"])
     finally:
         acting.decision_target = ORIGINAL
-    return {
-        "cell_id": cell_id,
-        "run": run_dir.name,  # under reports/runs/
-        "step": step,
-        "row_score": row["score"],
-        "projected": "g^TI -> nearest region entry state (std units over the entries)",
-        "git_revision": git_revision(ROOT),
-        "episodes": [
-            {"task": e.task, "success_step": e.success_step, "start": e.sub_tasks_start, "end": e.sub_tasks}
-            for e in episodes
-        ],
-    }
+    projected = {"projected": "g^TI -> nearest region entry state (std units over the entries)"}
+    return {**subtasks.record(run_dir, cell_id, row, step, episodes), **projected}
 
 
 def by_episode(frame: pd.DataFrame, label: str, measure: str) -> pd.DataFrame:
