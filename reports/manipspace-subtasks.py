@@ -159,11 +159,11 @@ def paired_markdown(frame: pd.DataFrame) -> str:
             made, undone = (paired_comparison(both.rename(columns={m: "score"}), a, b) for m in ("made", "undone"))
             for m, u in zip(made.itertuples(), undone.itertuples()):
                 name = f"{get_algorithm(a).display_name} - {get_algorithm(b).display_name}"
-                lines.append(f"| {m.task} | {name} | {m.pairs} | {_paired(m)} | {_paired(u)} |")
+                lines.append(f"| {m.task} | {name} | {m.pairs} | {paired_text(m)} | {paired_text(u)} |")
     return "\n".join(lines)
 
 
-def _paired(line: object) -> str:
+def paired_text(line: object) -> str:
     if pd.isna(line.p_value):  # paired_comparison: one pair, or every difference the same
         why = "1 pair" if line.pairs < 2 else "every difference the same"
         return f"{line.mean_diff:+.2f} ({why}: no test)"

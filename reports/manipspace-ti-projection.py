@@ -86,7 +86,7 @@ def paired_lines(projected: dict, other: dict, name: str) -> list[str]:
         line = next(paired_comparison(frame, "projected", "other").itertuples())
         lines.append(
             f"| {name} | {measure} | {a[measure].mean():.2f} | {b[measure].mean():.2f} | {line.pairs} | "
-            + subtasks._paired(line)
+            + subtasks.paired_text(line)
             + " |"
         )
     return lines
