@@ -164,6 +164,7 @@ def paired_markdown(frame: pd.DataFrame) -> str:
 
 
 def paired_text(line: object) -> str:
+    """One `paired_comparison` line as "+d [low, high], p = P", or why there is no test."""
     if pd.isna(line.p_value):  # paired_comparison: one pair, or every difference the same
         why = "1 pair" if line.pairs < 2 else "every difference the same"
         return f"{line.mean_diff:+.2f} ({why}: no test)"
