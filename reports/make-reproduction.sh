@@ -42,6 +42,14 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
     echo
     .venv/bin/python reports/manipspace-subtasks.py table
   fi
+  if [ -n "$(ls reports/manipspace-ti-projection/*.json 2>/dev/null)" ]; then
+    echo
+    echo "## manipspace: RD-HRL with its g^TI moved onto the nearest region entry (final evaluations, replayed)"
+    echo
+    echo 'From the records of `reports/manipspace-ti-projection.py replay` (a diagnostic of the trained parameters, not an RD-HRL variant).'
+    echo
+    .venv/bin/python reports/manipspace-ti-projection.py table
+  fi
   if [ -n "$ABLATION" ]; then
     echo
     echo "## Ablation table"

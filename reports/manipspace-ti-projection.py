@@ -1,7 +1,8 @@
 """Does RD-HRL fail on a manipspace task because g^TI is not a state the data holds? Its g^TI moved onto the data.
 
-  nice -n 10 .venv/bin/python reports/manipspace-ti-projection.py reports/runs/main-manipspace \\
+  nice -n 10 .venv/bin/python reports/manipspace-ti-projection.py replay reports/runs/main-manipspace \\
       scene-play__rdhrl__seed0 --compare scene-play__hiql__seed0
+  .venv/bin/python reports/manipspace-ti-projection.py table
 
 `manipspace-ti-targets.py` finds the TI head's g^TI (a Gaussian mean) off the data. This replays the cell's final
 evaluation episodes (`harness.rollouts.replay`: the evaluation's env seeds and batch rows) with every g^TI replaced,
@@ -10,7 +11,8 @@ dim divided by its std over the entries; a diagnostic of the trained parameters,
 writes reports/manipspace-ti-projection/CELL-STEP.json in `manipspace-subtasks.py`'s record format. It prints,
 paired by episode (`harness.report.paired_comparison`: mean difference, 95 % CI, paired t-test p), success and the
 goal conditions made and undone of the projected agent minus the cell as it acted (its `manipspace-subtasks/`
-record) and minus each `--compare` cell's record. Checkpoints are not committed, so it runs where the grid ran.
+record) and minus each `--compare` cell's record. Checkpoints are not committed, so `replay` runs where the grid
+ran; `table` reads the records: success per seed, projected minus as acted and minus HIQL's same seed, paired by seed.
 """
 
 from __future__ import annotations
@@ -92,24 +94,64 @@ def paired_lines(projected: dict, other: dict, name: str) -> list[str]:
     return lines
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("run_dir", type=Path)
-    parser.add_argument("cell_id")
-    parser.add_argument("--compare", action="append", default=[], help="another cell with a manipspace-subtasks record")
-    args = parser.parse_args()
-    run_dir = args.run_dir.resolve()
-    record = replay_projected(run_dir, args.cell_id)
+def per_seed_lines(records: list[dict]) -> list[str]:
+    """Success of the projected agent minus the cell as it acted and minus HIQL's same seed, per seed means
+    paired by seed (the unit of a method comparison)."""
+    rows = []
+    for rec in records:
+        task, _, seed = rec["cell_id"].split("__")
+        hiql = SUBTASKS / f"{task}__hiql__{seed}.json"
+        named = [("projected", rec), ("as acted", json.loads((SUBTASKS / f"{rec['cell_id']}.json").read_text()))]
+        named += [("HIQL", json.loads(hiql.read_text()))] if hiql.exists() else []
+        for label, r in named:
+            success = subtasks.episodes_frame([r])["success"].mean()
+            rows.append({"algo": label, "task": task, "seed": seed, "overrides": "", "score": success})
+    frame = pd.DataFrame(rows)
+    lines = []
+    for other in ("as acted", "HIQL"):
+        for line in paired_comparison(frame, "projected", other).itertuples():
+            lines.append(f"| {line.task} | projected - {other} | {line.pairs} | {subtasks.paired_text(line)} |")
+    return lines
+
+
+def cmd_replay(run_dir: Path, cell_id: str, compare: list[str]) -> None:
+    record = replay_projected(run_dir.resolve(), cell_id)
     RECORDS.mkdir(exist_ok=True)
-    out = RECORDS / f"{args.cell_id}-{record['step']}.json"
+    out = RECORDS / f"{cell_id}-{record['step']}.json"
     out.write_text(json.dumps(record, indent=1) + "\n")
-    print(f"{args.cell_id} at step {record['step']}, g^TI projected onto the data: wrote {out.relative_to(ROOT)}\n")
+    print(f"{cell_id} at step {record['step']}, g^TI projected onto the data: wrote {out.relative_to(ROOT)}\n")
     print("| projected minus | measure | projected | other | pairs | difference (95 % CI), p |")
     print("|---|---|---:|---:|---:|---:|")
-    for cell_id in [args.cell_id, *args.compare]:
-        other = json.loads((SUBTASKS / f"{cell_id}.json").read_text())
-        print("\n".join(paired_lines(record, other, cell_id + (" as it acted" if cell_id == args.cell_id else ""))))
+    for other_id in [cell_id, *compare]:
+        other = json.loads((SUBTASKS / f"{other_id}.json").read_text())
+        print("\n".join(paired_lines(record, other, other_id + (" as it acted" if other_id == cell_id else ""))))
     print(f"\nReplayed at {record['git_revision']} from reports/runs/{record['run']}.")
+
+
+def cmd_table() -> None:
+    records = [json.loads(p.read_text()) for p in sorted(RECORDS.glob("*.json"))]
+    if not records:
+        raise SystemExit(f"no records under {RECORDS.relative_to(ROOT)}: run `replay RUN_DIR CELL` first")
+    print("Success (%) of the projected agent, per-seed means paired by seed:\n")
+    print("| task | a - b | pairs | difference (95 % CI), p |\n|---|---|---:|---:|")
+    print("\n".join(per_seed_lines(records)))
+    revs = sorted({r["git_revision"] for r in records})
+    print(f"\nReplayed at {', '.join(revs)} from {', '.join(sorted({'reports/runs/' + r['run'] for r in records}))}.")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    replay_args = sub.add_parser("replay")
+    replay_args.add_argument("run_dir", type=Path)
+    replay_args.add_argument("cell_id")
+    replay_args.add_argument("--compare", action="append", default=[], help="a cell with a manipspace-subtasks record")
+    sub.add_parser("table")
+    args = parser.parse_args()
+    if args.cmd == "replay":
+        cmd_replay(args.run_dir, args.cell_id, args.compare)
+    else:
+        cmd_table()
 
 
 if __name__ == "__main__":
