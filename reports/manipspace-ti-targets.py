@@ -146,7 +146,7 @@ def paired_text(diff: float, low: float, high: float, p: float) -> str:
     """ "+1.00 [+0.20, +1.80], p = 0.0123"; without a p-value (every episode's difference the same): no test."""
     if np.isnan(p):
         return f"{diff:+.2f} (every difference the same: no test)"
-    return f"{diff:+.2f} [{low:+.2f}, {high:+.2f}], p = {p:.3g}"
+    return f"{diff:+.2f} [{low:+.2f}, {high:+.2f}], " + ("p < 0.0001" if p < 1e-4 else f"p = {p:.3g}")
 
 
 def markdown(record: dict) -> str:
