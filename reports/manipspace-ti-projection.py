@@ -30,15 +30,23 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 from algorithms.rdhrl import acting  # noqa: E402
-from harness.report import POOLED, paired_comparison  # noqa: E402
+from harness.report import paired_comparison  # noqa: E402
 from harness.rollouts import replay  # noqa: E402
 
 RECORDS = ROOT / "reports" / "manipspace-ti-projection"
 SUBTASKS = ROOT / "reports" / "manipspace-subtasks"
-_spec = importlib.util.spec_from_file_location("manipspace_subtasks", ROOT / "reports" / "manipspace-subtasks.py")
-subtasks = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(subtasks)
 MEASURES = ("success", "made", "undone")
+
+
+def report_script(name: str):  # noqa: ANN201
+    """A sibling script of reports/ as a module (its file name has hyphens)."""
+    spec = importlib.util.spec_from_file_location(name.replace("-", "_"), ROOT / "reports" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+subtasks, targets = report_script("manipspace-subtasks"), report_script("manipspace-ti-targets")
 
 
 def nearest_entry(entries: jax.Array, points: jax.Array) -> jax.Array:
@@ -70,28 +78,17 @@ def replay_projected(run_dir: Path, cell_id: str) -> dict:
     return {**subtasks.record(run_dir, cell_id, row, step, episodes), **projected}
 
 
-def by_episode(frame: pd.DataFrame, label: str, measure: str) -> pd.DataFrame:
-    """`paired_comparison`'s input with each episode as a "seed": one measure of one agent."""
-    return pd.DataFrame(
-        {"algo": label, "task": POOLED, "seed": range(len(frame)), "overrides": "", "score": frame[measure]}
-    )
-
-
 def paired_lines(projected: dict, other: dict, name: str) -> list[str]:
-    """Projected minus `other`, paired by episode (the same evaluation episodes, in the same order)."""
+    """Projected minus `other`, paired by episode (the same evaluation episodes, in the same order;
+    `manipspace-ti-targets.py`'s `paired_by_episode`)."""
     a, b = subtasks.episodes_frame([projected]), subtasks.episodes_frame([other])
     if list(a["eval_task"]) != list(b["eval_task"]):
         raise SystemExit(f"{other['cell_id']}'s record holds other episodes than the replay's")
-    lines = []
-    for measure in MEASURES:
-        frame = pd.concat([by_episode(f, label, measure) for label, f in (("projected", a), ("other", b))])
-        line = next(paired_comparison(frame, "projected", "other").itertuples())
-        lines.append(
-            f"| {name} | {measure} | {a[measure].mean():.2f} | {b[measure].mean():.2f} | {line.pairs} | "
-            + subtasks.paired_text(line)
-            + " |"
-        )
-    return lines
+    tests = targets.paired_by_episode({m: a[m].to_numpy() for m in MEASURES}, {m: b[m].to_numpy() for m in MEASURES})
+    return [
+        f"| {name} | {m} | {a[m].mean():.2f} | {b[m].mean():.2f} | {len(a)} | {targets.paired_text(*tests[m])} |"
+        for m in MEASURES
+    ]
 
 
 def per_seed_lines(records: list[dict]) -> list[str]:
