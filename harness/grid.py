@@ -320,11 +320,12 @@ def check_memory_fits(memory_gb: float, nodes: Sequence[Mapping[str, Any]]) -> N
 
 
 def _thread_env(cpus: float) -> dict[str, str]:
+    """The cell workers' thread counts for `cpus` CPUs; XLA_FLAGS already set (e.g. `--xla_cpu_max_isa=AVX2`, to
+    run the code paths of a machine without AVX-512) are kept, first."""
     n = str(max(1, int(cpus)))
     env = dict.fromkeys(THREAD_VARS, n)
-    env["XLA_FLAGS"] = (
-        f"--xla_cpu_multi_thread_eigen={'true' if int(cpus) > 1 else 'false'} intra_op_parallelism_threads={n}"
-    )
+    threads = f"--xla_cpu_multi_thread_eigen={'true' if int(cpus) > 1 else 'false'} intra_op_parallelism_threads={n}"
+    env["XLA_FLAGS"] = " ".join(filter(None, [os.environ.get("XLA_FLAGS", ""), threads]))
     return env
 
 

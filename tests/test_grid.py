@@ -155,6 +155,17 @@ print(len({ray.get(task.remote()) for _ in range(3)}))
 """
 
 
+def test_cell_workers_keep_the_xla_flags_set_here(monkeypatch: pytest.MonkeyPatch) -> None:
+    from harness.grid import _thread_env
+
+    monkeypatch.delenv("XLA_FLAGS", raising=False)
+    assert _thread_env(1)["XLA_FLAGS"] == "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_max_isa=AVX2")
+    assert _thread_env(2)["XLA_FLAGS"] == (
+        "--xla_cpu_max_isa=AVX2 --xla_cpu_multi_thread_eigen=true intra_op_parallelism_threads=2"
+    )
+
+
 def test_each_cell_task_starts_in_a_fresh_worker_process() -> None:
     """grid.task_options: with one CPU, three tasks in a row run in three processes (Ray would otherwise reuse
     its one worker, and a cell would inherit what the previous cell left in memory). In its own interpreter, as
