@@ -220,15 +220,31 @@ def check_resumable(store: ResultsStore, record: dict[str, Any], configs: Mappin
 
 def check_same_data(store: ResultsStore, record: dict[str, Any]) -> None:
     """A cell already in DIR must be resumed on the data it started on (where both are recorded)."""
-    before = data_hashes(manifest_records(store.root))
+    records = manifest_records(store.root)
+    before = data_hashes(records)
     for cell_id, entry in record["cells"].items():
         now = entry.get("data", {}).get("arrays")
         other = sorted(before.get(cell_id, set()) - {now})
         if now and other:
             raise HarnessError(
                 f"cell {cell_id} in {store.root} was started on other data (dataset {other[0]}, now {now}): "
-                "its task's dataset changed since; use a new --out"
+                f"its task's dataset changed since{numerics_hint(records, cell_id, other[0], entry['data'])}; "
+                "use a new --out"
             )
+
+
+def numerics_hint(records: Sequence[dict[str, Any]], cell_id: str, before: str, now: Mapping[str, Any]) -> str:
+    """Where the harness generated the data here: the numerical code paths they were made under here and, where
+    recorded, there (`suites.generation.numerics`), as generated data differ in their bits between them."""
+    if "made_with" not in now:
+        return ""
+    entries = [r["cells"][cell_id].get("data") or {} for r in records if cell_id in r.get("cells", {})]
+    then = next((d["made_with"] for d in entries if d.get("arrays") == before and "made_with" in d), None)
+    here = ", ".join(f"{k} {v}" for k, v in sorted(now["made_with"].items()))
+    if then is None:
+        return f" (generated data depend on OpenBLAS's kernel and numpy's SIMD dispatch; here: {here})"
+    there = ", ".join(f"{k} {v}" for k, v in sorted(then.items()))
+    return f" (made under {there}; here under {here}: set OPENBLAS_CORETYPE / NPY_DISABLE_CPU_FEATURES to match)"
 
 
 def prepare_key(task: str, algo: Algorithm, config: Any) -> str:

@@ -10,6 +10,10 @@ every split (`<stem>-ogbench.npz`, `<stem>-ogbench-val.npz`, ...) and then the h
 cached file is named in one line and generated again. While it makes the data, each finished job's arrays
 wait in a spool folder beside the cache file (`<stem>-partial/`), so a generation that is interrupted (a
 killed process, a session's end) starts again from the jobs it had finished, with the same result.
+
+The result is the same bits only under the same numerical code paths (`numerics`: OpenBLAS's kernel and
+numpy's SIMD dispatch, which differ between machines): under others an episode's floats differ in their last
+bits and its contacts then diverge. The cache file records the ones it was made under (`meta["made_with"]`).
 """
 
 from __future__ import annotations
@@ -41,6 +45,18 @@ def episode_seed(task: str, seed: int, episode: int, attempt: int = 0) -> int:
     return int.from_bytes(text.encode(), "little") % (2**32 - 1)
 
 
+def numerics() -> dict[str, str]:
+    """The numerical code paths this process runs, which generated data depend on: OpenBLAS's kernel
+    (`OPENBLAS_CORETYPE` chooses it) and the SIMD targets numpy dispatches to (`NPY_DISABLE_CPU_FEATURES`
+    removes some). Spawned workers inherit both settings, so they run the same paths."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__  # as numpy.show_runtime reads them
+    from threadpoolctl import threadpool_info
+
+    blas = sorted({i.get("architecture") or "?" for i in threadpool_info() if i["internal_api"] == "openblas"})
+    simd = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
+    return {"openblas": " ".join(blas) or "none", "numpy_simd": " ".join(simd) or "baseline"}
+
+
 def worker_count(workers: int | None) -> int:
     return workers or min(os.cpu_count() or 1, 8)
 
@@ -65,7 +81,9 @@ def run_episode_jobs(
     stored states; the jobs' arrays concatenated in job order. With `spool`, each finished job's arrays are
     kept there (written atomically) and a job found there already is not run again; the folder is removed
     once every job has finished."""
-    done = spooled_parts(spool, jobs) if spool else {}
+    made = numerics()
+    keys = [(job, made) for job in jobs]  # a part spooled under other numerical code paths is made again
+    done = spooled_parts(spool, keys) if spool else {}
     todo = [i for i in range(len(jobs)) if i not in done]
     initial = sum(len(p["terminals"]) for p in done.values())
     bar = tqdm(total=total_steps, initial=initial, desc=desc, unit="step", disable=not progress)
@@ -78,7 +96,7 @@ def run_episode_jobs(
             results = pool.map(worker, [jobs[i] for i in todo])
         for i, part in zip(todo, results):
             if spool:
-                spool_part(spool, i, jobs[i], part)
+                spool_part(spool, i, keys[i], part)
             done[i] = part
             bar.update(len(part["terminals"]))
     bar.close()
@@ -88,7 +106,7 @@ def run_episode_jobs(
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
-JOB_KEY = "__job__"  # a spooled part's job, as repr(job): a part made for another job list is not reused
+JOB_KEY = "__job__"  # a spooled part's job and numerics, as repr: a part made for another job list is not reused
 
 
 def spool_part(spool: Path, index: int, job: Any, part: Arrays) -> None:
@@ -138,6 +156,7 @@ def cached_dataset(
     from harness.data.loaders import write_ogbench_npz
 
     splits = make(path.with_name(f"{path.stem}-partial"))
+    meta = {**meta, "made_with": numerics()}
     for split, arrays in splits.items():
         write_ogbench_npz(ogbench_path(path, split), **arrays)  # loadable by OGBench tools
     train = splits[""]

@@ -155,6 +155,38 @@ print(len({ray.get(task.remote()) for _ in range(3)}))
 """
 
 
+def test_a_cell_resumed_on_other_data_is_refused_naming_the_numerics_it_was_made_under(tmp_path: Path) -> None:
+    """Generated data differ in their bits under another OpenBLAS kernel or numpy SIMD dispatch: the refusal says
+    under which each was made where both are recorded, says what the bits depend on where only today's is, and
+    adds nothing for data the harness did not generate."""
+    from harness.grid import check_same_data
+    from harness.results import ResultsStore
+
+    there = {"numpy_simd": "X86_V3 X86_V4", "openblas": "SkylakeX"}
+    here = {"numpy_simd": "X86_V3 X86_V4", "openblas": "Haswell"}
+
+    def record(arrays: str, made_with: dict | None) -> dict:
+        data = {"arrays": arrays, "inputs": {}} | ({"made_with": made_with} if made_with else {})
+        return {"cells": {"t__a__seed0": {"data": data}}}
+
+    store = ResultsStore(tmp_path)
+    (tmp_path / "manifest.json").write_text(json.dumps(record("blake2b:old", there)))
+    check_same_data(store, record("blake2b:old", here))  # the same bits: resumes
+    with pytest.raises(HarnessError) as refused:
+        check_same_data(store, record("blake2b:new", here))
+    assert "was started on other data (dataset blake2b:old, now blake2b:new)" in str(refused.value)
+    assert (
+        "made under numpy_simd X86_V3 X86_V4, openblas SkylakeX; here under numpy_simd X86_V3 X86_V4, "
+        "openblas Haswell: set OPENBLAS_CORETYPE / NPY_DISABLE_CPU_FEATURES to match" in str(refused.value)
+    )
+    (tmp_path / "manifest.json").write_text(json.dumps(record("blake2b:old", None)))  # recorded before made_with
+    with pytest.raises(HarnessError, match=r"depend on OpenBLAS's kernel and numpy's SIMD dispatch; here: numpy_simd"):
+        check_same_data(store, record("blake2b:new", here))
+    with pytest.raises(HarnessError) as user_file:
+        check_same_data(store, record("blake2b:new", None))
+    assert "OpenBLAS" not in str(user_file.value) and str(user_file.value).endswith("changed since; use a new --out")
+
+
 def test_each_cell_task_starts_in_a_fresh_worker_process() -> None:
     """grid.task_options: with one CPU, three tasks in a row run in three processes (Ray would otherwise reuse
     its one worker, and a cell would inherit what the previous cell left in memory). In its own interpreter, as

@@ -269,3 +269,37 @@ def test_sub_tasks_are_the_env_goal_conditions(task: str, names: list[str]) -> N
     for _ in range(5):  # the env's own success is all its conditions at once
         _, success, _ = env.step(rng.uniform(-1, 1, env.env.action_space.shape))
         assert success == float(all(M.SUITE.sub_tasks(env).values()))
+
+
+def test_a_generation_records_its_numerics_and_remakes_parts_spooled_under_others(
+    smoke,  # noqa: ANN001
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The data record the numerical code paths they were made under (kept in the cache file, so in a run's
+    manifest); a part spooled under other ones (an interrupted generation resumed with another OpenBLAS kernel,
+    say) is made again rather than mixed in."""
+    from harness.data.dataset import fingerprint
+
+    assert smoke.meta["made_with"] == generation.numerics()
+    assert fingerprint(smoke)["made_with"] == generation.numerics()
+    monkeypatch.setenv("HARNESS_HOME", str(tmp_path))
+    real, ran = M._generate_episodes, []
+
+    def stopped_after_two(job):  # noqa: ANN001, ANN202
+        if len(ran) == 2:
+            raise KeyboardInterrupt
+        ran.append(job[2])
+        return real(job)
+
+    monkeypatch.setattr(M, "_generate_episodes", stopped_after_two)
+    with pytest.raises(KeyboardInterrupt):
+        M.SUITE.generate(TASK, "smoke", workers=1)
+    other = {"openblas": "Other", "numpy_simd": "X86_V3"}
+    monkeypatch.setattr(generation, "numerics", lambda: other)
+    ran.clear()
+    monkeypatch.setattr(M, "_generate_episodes", lambda job: ran.append(job[2]) or real(job))
+    again = M.SUITE.generate(TASK, "smoke", workers=1)
+    assert ran == [[0], [1], [2], [3], [4]]  # nothing came from the spool
+    assert again.meta["made_with"] == other
+    assert M.SUITE.generate(TASK, "smoke", workers=1).meta["made_with"] == other  # read back from the cache file

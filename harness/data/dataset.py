@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +24,9 @@ class GoalDataset:
     form the goal space phi(s) (the suite defines them; None = the whole observation).
     `extras` holds per-transition arrays such as qpos/qvel/rewards that some suites need.
     `meta` is free-form; the engine reads `meta["inputs"]` where a suite sets it: {file name: digest} of
-    the files the data were made with (e.g. antmaze's ant expert), recorded in the run's manifest.
+    the files the data were made with (e.g. antmaze's ant expert), and `meta["made_with"]` where the harness
+    generated the data: the numerical code paths they were made under (`suites.generation.numerics`); both
+    are recorded in the run's manifest, and `made_with` is kept in the cache file.
     """
 
     observations: np.ndarray
@@ -91,6 +94,8 @@ class GoalDataset:
             "goal_dims": np.asarray(self.goal_dims if self.goal_dims is not None else [], dtype=np.int32),
             **{f"extras/{k}": v for k, v in self.extras.items()},
         }
+        if "made_with" in self.meta:
+            arrays["made_with"] = np.array(json.dumps(self.meta["made_with"], sort_keys=True))
         with atomic_path(Path(path)) as tmp:
             with open(tmp, "wb") as f:
                 np.savez(f, **arrays)
@@ -102,6 +107,7 @@ class GoalDataset:
             with np.load(path) as z:
                 goal_dims = tuple(int(d) for d in z["goal_dims"]) or None
                 extras = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("extras/")}
+                made = {"made_with": json.loads(str(z["made_with"]))} if "made_with" in z.files else {}
                 return cls(
                     observations=z["observations"],
                     actions=z["actions"],
@@ -109,7 +115,7 @@ class GoalDataset:
                     episode_ends=z["episode_ends"].astype(bool),
                     goal_dims=goal_dims,
                     extras=extras,
-                    meta=dict(meta or {}),
+                    meta={**(meta or {}), **made},
                 )
         except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise DatasetError(
@@ -185,7 +191,8 @@ def file_digest(path: Path) -> str:
 def fingerprint(dataset: GoalDataset) -> dict[str, Any]:
     """What a run trained on: `arrays`, a content hash of the transitions and goal dims (two datasets
     with the same hash hold the same data), and `inputs`, the suite's digests of the files the data
-    were made with (`meta["inputs"]`; empty where none)."""
+    were made with (`meta["inputs"]`; empty where none), and `made_with` where the harness generated them."""
     goal_dims = np.asarray(dataset.goal_dims if dataset.goal_dims is not None else [], dtype=np.int64)
     arrays = {name: getattr(dataset, name) for name in TRAINED_ON} | {"goal_dims": goal_dims}
-    return {"arrays": array_digest(arrays), "inputs": dict(dataset.meta.get("inputs", {}))}
+    made = {"made_with": dict(dataset.meta["made_with"])} if "made_with" in dataset.meta else {}
+    return {"arrays": array_digest(arrays), "inputs": dict(dataset.meta.get("inputs", {})), **made}
