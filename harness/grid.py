@@ -32,7 +32,7 @@ from typing import Any
 
 from harness.cell import Budget, budget_for, prepare, resolve_config, run_group
 from harness.cost import Plan, load_rates, size_factor, slots_for
-from harness.data.dataset import fingerprint
+from harness.data.dataset import fingerprint, made_with_text
 from harness.environment import lock_status
 from harness.errors import HarnessError
 from harness.hold import hold_run_dir
@@ -240,11 +240,11 @@ def numerics_hint(records: Sequence[dict[str, Any]], cell_id: str, before: str, 
         return ""
     entries = [r["cells"][cell_id].get("data") or {} for r in records if cell_id in r.get("cells", {})]
     then = next((d["made_with"] for d in entries if d.get("arrays") == before and "made_with" in d), None)
-    here = ", ".join(f"{k} {v}" for k, v in sorted(now["made_with"].items()))
+    here = made_with_text(now["made_with"])
     if then is None:
         return f" (generated data depend on OpenBLAS's kernel and numpy's SIMD dispatch; here: {here})"
-    there = ", ".join(f"{k} {v}" for k, v in sorted(then.items()))
-    return f" (made under {there}; here under {here}: set OPENBLAS_CORETYPE / NPY_DISABLE_CPU_FEATURES to match)"
+    fix = "set OPENBLAS_CORETYPE / NPY_DISABLE_CPU_FEATURES to match"
+    return f" (made under {made_with_text(then)}; here under {here}: {fix})"
 
 
 def prepare_key(task: str, algo: Algorithm, config: Any) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import json
 import re
 import shutil
 import subprocess
@@ -295,6 +296,20 @@ def test_cells_of_one_column_trained_on_different_data_are_not_pooled(tmp_path: 
     assert cli.returncode == 2 and len(lines) == 1 and "trained on different data" in lines[0], cli.stderr
     allowed = harness("report", str(a), str(b), "--allow-mixed-data")
     assert allowed.returncode == 0, allowed.stderr
+
+
+def test_provenance_names_the_numerics_generated_data_were_made_under(tmp_path: Path) -> None:
+    run = trained_on(tmp_path / "a", MEDIUM, "hiql", [0], "blake2b:" + "1" * 32)
+    manifest = json.loads((run / "manifest.json").read_text())
+    for entry in manifest["cells"].values():
+        entry["data"] = {
+            "arrays": entry["data"]["arrays"],
+            "inputs": {},
+            "made_with": {"openblas": "Haswell", "numpy_simd": "X86_V3"},
+        }
+    (run / "manifest.json").write_text(json.dumps(manifest))
+    text = report.render_report([run], ReportOptions(stats=False))
+    assert "data: pointmaze-medium-navigate 111111111111 (made under numpy_simd X86_V3, openblas Haswell)." in text
 
 
 def test_ogbench_reference_adds_its_published_columns(tmp_path: Path) -> None:

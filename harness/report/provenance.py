@@ -9,6 +9,7 @@ from typing import Any
 
 import pandas as pd
 
+from harness.data.dataset import made_with_text
 from harness.errors import HarnessError
 from harness.report.columns import column_key
 from harness.results import RunSource, data_hashes, manifest_records, run_source
@@ -40,14 +41,19 @@ def _packages(lock: Mapping[str, Any]) -> str:
 
 
 def _data(m: Mapping[str, Any]) -> str:
-    """'; data: TASK <hash> (FILE <hash>), ...' for the tasks whose cells this record trained; '' where none."""
+    """'; data: TASK <hash> (FILE <hash>, made under ...), ...' for the tasks whose cells this record trained (the
+    files the suite made them with, and the numerical code paths where the harness generated them); '' where none."""
     by_task: dict[str, dict[str, Any]] = {}
     for entry in m.get("cells", {}).values():
         if entry.get("data"):
             by_task.setdefault(entry.get("cell", {}).get("task", "?"), entry["data"])
     parts = []
     for task, data in sorted(by_task.items()):
-        inputs = ", ".join(f"{name} {_short(d)}" for name, d in sorted(data.get("inputs", {}).items()))
+        made = made_with_text(data.get("made_with", {}))
+        inputs = ", ".join(
+            [f"{name} {_short(d)}" for name, d in sorted(data.get("inputs", {}).items())]
+            + ([f"made under {made}"] if made else [])
+        )
         parts.append(f"{task} {_short(data.get('arrays', '?'))}" + (f" ({inputs})" if inputs else ""))
     return f"; data: {', '.join(parts)}" if parts else ""
 
