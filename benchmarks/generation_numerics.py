@@ -3,9 +3,10 @@ interpreter under each OpenBLAS kernel (`OPENBLAS_CORETYPE`) and numpy SIMD sett
 
   python benchmarks/generation_numerics.py [--task puzzle-3x3-play] [--episodes 2]
 
-Prints one line per setting: the blake2b of the episodes' arrays, their last observation's first floats, and
-what `suites.generation.numerics` records under it. A setting this CPU cannot run (a kernel it lacks) prints
-its exit status instead. The settings change only the child processes' environment (never the tests' or CI's).
+Prints one line per setting: the blake2b of the episodes' arrays, what `suites.generation.numerics` records
+under it and, against the first setting, the first stored state that differs and the largest difference in
+the observations. A setting this CPU cannot run (a kernel it lacks) prints its exit status instead. The
+settings change only the child processes' environment (never the tests' or CI's).
 """
 
 from __future__ import annotations
@@ -16,7 +17,10 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 SETTINGS = {  # name: environment changes (None: unset)
@@ -39,30 +43,34 @@ SETTINGS = {  # name: environment changes (None: unset)
 }
 
 
-def child(task: str, episodes: int) -> None:
-    """In the child: make episodes 0 .. episodes-1 of `task` with the suite's own worker; print one JSON line."""
-    import numpy as np
-
+def child(task: str, episodes: int, out: Path) -> None:
+    """In the child: make episodes 0 .. episodes-1 of `task` with the suite's own worker; save their
+    observations to `out` and print one JSON line."""
     from suites import generation, manipspace
 
     _, _, steps = manipspace.dataset_size(task, "cpu")
-    out = manipspace._generate_episodes((task, 0, list(range(episodes)), steps))
+    arrays = manipspace._generate_episodes((task, 0, list(range(episodes)), steps))
     h = hashlib.blake2b(digest_size=8)
-    for k in sorted(out):
-        h.update(np.ascontiguousarray(out[k]).tobytes())
-    last = [round(float(x), 7) for x in out["observations"][-1][:3]]
-    print(json.dumps({"hash": h.hexdigest(), "last": last, "numerics": generation.numerics()}))
+    for k in sorted(arrays):
+        h.update(np.ascontiguousarray(arrays[k]).tobytes())
+    np.save(out, arrays["observations"])
+    print(json.dumps({"hash": h.hexdigest(), "numerics": generation.numerics()}))
 
 
-def run(task: str, episodes: int, changes: dict[str, str | None]) -> str:
+def run(task: str, episodes: int, changes: dict[str, str | None], out: Path) -> dict | None:
+    """The child's record under `changes` (None where this CPU cannot run them)."""
     env = {k: v for k, v in os.environ.items() if k not in changes} | {k: v for k, v in changes.items() if v}
-    cmd = [sys.executable, __file__, "--child", "--task", task, "--episodes", str(episodes)]
+    cmd = [sys.executable, __file__, "--child", "--task", task, "--episodes", str(episodes), "--out", str(out)]
     done = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
-    if done.returncode:
-        return f"exit {done.returncode}: this CPU cannot run it"
-    r = json.loads(done.stdout.strip().splitlines()[-1])
-    made = ", ".join(f"{k} {v}" for k, v in sorted(r["numerics"].items()))
-    return f"{r['hash']}  last obs {r['last']}  ({made})"
+    return None if done.returncode else json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def against(obs: np.ndarray, first: np.ndarray) -> str:
+    """Where `obs` first differs from `first` (the first setting's observations), and by how much at most."""
+    differs = np.flatnonzero((obs != first).any(axis=1))
+    if not len(differs):
+        return "the same observations"
+    return f"first differs at stored state {differs[0]}, largest |difference| {np.abs(obs - first).max():.3g}"
 
 
 def main() -> None:
@@ -70,12 +78,23 @@ def main() -> None:
     p.add_argument("--task", default="puzzle-3x3-play")
     p.add_argument("--episodes", type=int, default=2)
     p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--out", type=Path, help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.child:
-        return child(args.task, args.episodes)
+        return child(args.task, args.episodes, args.out)
     print(f"{args.task}, episodes 0-{args.episodes - 1} (cpu profile's length), data seed 0")
-    for name, changes in SETTINGS.items():
-        print(f"- {name}: {run(args.task, args.episodes, changes)}", flush=True)
+    first = None
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, (name, changes) in enumerate(SETTINGS.items()):
+            out = Path(tmp) / f"{i}.npy"
+            r = run(args.task, args.episodes, changes, out)
+            if r is None:
+                print(f"- {name}: this CPU cannot run it", flush=True)
+                continue
+            obs = np.load(out)
+            first = obs if first is None else first
+            made = ", ".join(f"{k} {v}" for k, v in sorted(r["numerics"].items()))
+            print(f"- {name}: {r['hash']} ({made}); {against(obs, first)}", flush=True)
 
 
 if __name__ == "__main__":
