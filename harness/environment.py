@@ -1,7 +1,8 @@
 """The locked package set (`requirements.lock`, installed by ./setup.sh) and whether this environment is it.
 
-`harness run` records `lock_status()` in its manifest. `python -m harness.environment [LOCK]` prints the
-packages that differ from the lock and exits 1 where any does (./setup.sh uses it to skip a re-install).
+`harness run` records `lock_status()` in its manifest, and `numerics()`, the numerical code paths this machine
+runs (generated data record theirs too). `python -m harness.environment [LOCK]` prints the packages that differ
+from the lock and exits 1 where any does (./setup.sh uses it to skip a re-install).
 """
 
 from __future__ import annotations
@@ -15,6 +16,18 @@ from typing import Any
 
 LOCK_FILE = Path(__file__).resolve().parent.parent / "requirements.lock"  # in the checkout (editable install)
 SHOWN = 10  # differences kept in a manifest
+
+
+def numerics() -> dict[str, str]:
+    """The numerical code paths this process runs, which generated data depend on: OpenBLAS's kernel
+    (`OPENBLAS_CORETYPE` chooses it) and the SIMD targets numpy dispatches to (`NPY_DISABLE_CPU_FEATURES`
+    removes some). Spawned workers and Ray's inherit both settings, so they run the same paths."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__  # as numpy.show_runtime reads them
+    from threadpoolctl import threadpool_info
+
+    blas = sorted({i.get("architecture") or "?" for i in threadpool_info() if i["internal_api"] == "openblas"})
+    simd = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
+    return {"openblas": " ".join(blas) or "none", "numpy_simd": " ".join(simd) or "baseline"}
 
 
 def normalise(name: str) -> str:

@@ -33,7 +33,7 @@ from typing import Any
 from harness.cell import Budget, budget_for, prepare, resolve_config, run_group
 from harness.cost import Plan, load_rates, size_factor, slots_for
 from harness.data.dataset import fingerprint, made_with_text
-from harness.environment import lock_status
+from harness.environment import lock_status, numerics
 from harness.errors import HarnessError
 from harness.hold import hold_run_dir
 from harness.plugin import Algorithm
@@ -169,12 +169,20 @@ def manifest(
         "git_revision": git_revision(),
         "versions": _versions(),
         "lock": lock_status(),
-        "machine": {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()},
+        "machine": machine(),
         "cells": {
             c.cell_id: {"cell": asdict(c), "config": asdict(configs[c.cell_id]), "budget": asdict(budgets[c.cell_id])}
             for c in cells
         },
     }
+
+
+def machine() -> dict[str, Any]:
+    """The machine a run ran on: platform, Python, CPUs, and the numerical code paths the cells inherit
+    (`harness.environment.numerics`, with XLA_FLAGS where set)."""
+    flags = {"xla_flags": os.environ["XLA_FLAGS"]} if os.environ.get("XLA_FLAGS") else {}
+    cpu = {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()}
+    return {**cpu, "numerics": numerics(), **flags}
 
 
 def with_data(record: dict[str, Any], cells: Sequence[Cell], prints: Mapping[str, dict[str, Any]]) -> dict[str, Any]:

@@ -33,6 +33,7 @@ import numpy as np
 from tqdm import tqdm
 
 from harness.data.dataset import GoalDataset, from_trajectory_arrays
+from harness.environment import numerics
 from harness.errors import DatasetError
 
 OGBENCH_KEYS = ("observations", "actions", "terminals")  # the rest of a split's arrays are per-state extras
@@ -43,18 +44,6 @@ def episode_seed(task: str, seed: int, episode: int, attempt: int = 0) -> int:
     """The seed of one episode of `task` (of data seed `seed`); `attempt` > 0: a retry of that episode."""
     text = f"{task}|{seed}|{episode}" + (f"|{attempt}" if attempt else "")
     return int.from_bytes(text.encode(), "little") % (2**32 - 1)
-
-
-def numerics() -> dict[str, str]:
-    """The numerical code paths this process runs, which generated data depend on: OpenBLAS's kernel
-    (`OPENBLAS_CORETYPE` chooses it) and the SIMD targets numpy dispatches to (`NPY_DISABLE_CPU_FEATURES`
-    removes some). Spawned workers inherit both settings, so they run the same paths."""
-    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__  # as numpy.show_runtime reads them
-    from threadpoolctl import threadpool_info
-
-    blas = sorted({i.get("architecture") or "?" for i in threadpool_info() if i["internal_api"] == "openblas"})
-    simd = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
-    return {"openblas": " ".join(blas) or "none", "numpy_simd": " ".join(simd) or "baseline"}
 
 
 def worker_count(workers: int | None) -> int:

@@ -107,6 +107,9 @@ def test_smoke_grid_writes_every_row(smoke_grid: Path) -> None:
     assert rows.groupby("cell_id")["final"].sum().eq(1).all()
     manifest = json.loads((smoke_grid / "manifest.json").read_text())
     assert {"command", "git_revision", "versions", "machine", "cells"} <= set(manifest)
+    from harness.environment import numerics
+
+    assert manifest["machine"]["numerics"] == numerics()  # the code paths the cells inherited
     assert manifest["seed_group"] == 1  # the CPU default
     assert len(manifest["cells"]) == 4 and "config" in next(iter(manifest["cells"].values()))
 

@@ -298,7 +298,7 @@ def test_cells_of_one_column_trained_on_different_data_are_not_pooled(tmp_path: 
     assert allowed.returncode == 0, allowed.stderr
 
 
-def test_provenance_names_the_numerics_generated_data_were_made_under(tmp_path: Path) -> None:
+def test_provenance_names_the_numerics_the_data_were_made_under_and_the_cells_ran(tmp_path: Path) -> None:
     run = trained_on(tmp_path / "a", MEDIUM, "hiql", [0], "blake2b:" + "1" * 32)
     manifest = json.loads((run / "manifest.json").read_text())
     for entry in manifest["cells"].values():
@@ -307,9 +307,16 @@ def test_provenance_names_the_numerics_generated_data_were_made_under(tmp_path: 
             "inputs": {},
             "made_with": {"openblas": "Haswell", "numpy_simd": "X86_V3"},
         }
+    manifest["machine"] = {
+        "platform": "Linux-x",
+        "cpus": 2,
+        "numerics": {"openblas": "SkylakeX", "numpy_simd": "X86_V4"},
+    }
+    manifest["machine"]["xla_flags"] = "--xla_cpu_max_isa=AVX2"
     (run / "manifest.json").write_text(json.dumps(manifest))
     text = report.render_report([run], ReportOptions(stats=False))
     assert "data: pointmaze-medium-navigate 111111111111 (made under numpy_simd X86_V3, openblas Haswell)." in text
+    assert "Linux-x, 2 CPUs (numpy_simd X86_V4, openblas SkylakeX, XLA_FLAGS --xla_cpu_max_isa=AVX2);" in text
 
 
 def test_ogbench_reference_adds_its_published_columns(tmp_path: Path) -> None:

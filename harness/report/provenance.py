@@ -68,9 +68,18 @@ def _provenance_line(d: RunSource, m: dict[str, Any], resumed: bool) -> str:
     return (
         f"{'Resumed' if resumed else 'Run'} {d}: `{m.get('command', '?')}` at git "
         f"{m.get('git_revision', '?')}, started {m.get('started', '?')}; {versions}; "
-        f"{machine.get('platform', '?')}, {machine.get('cpus', '?')} CPUs"
+        f"{machine.get('platform', '?')}, {machine.get('cpus', '?')} CPUs{_code_paths(machine)}"
         f"{_packages(m.get('lock', {}))}{_data(m)}."
     )
+
+
+def _code_paths(machine: Mapping[str, Any]) -> str:
+    """' (numpy_simd ..., openblas ..., XLA_FLAGS ...)': the numerical code paths a run's cells ran; '' for a
+    record from before they were recorded."""
+    if "numerics" not in machine:
+        return ""
+    flags = f", XLA_FLAGS {machine['xla_flags']}" if machine.get("xla_flags") else ""
+    return f" ({made_with_text(machine['numerics'])}{flags})"
 
 
 def data_by_cell(dirs: Sequence[Path | str | RunSource]) -> dict[tuple[str, str], set[str]]:
