@@ -152,15 +152,9 @@ def test_a_damaged_cached_dataset_is_named_and_regenerated(smoke, capsys: pytest
     np.testing.assert_array_equal(again.observations, smoke.observations)
 
 
-def test_an_interrupted_generation_starts_again_from_its_finished_jobs(
-    smoke,  # noqa: ANN001
-    tmp_path: Path,
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    """A generation stopped after 2 of its 5 jobs (one episode each): the finished ones wait in
-    `<stem>-partial/`; the next generation runs only the jobs not there (a damaged part counts as not there),
-    makes the dataset an uninterrupted generation makes, and removes the spool."""
-    monkeypatch.setenv("HARNESS_HOME", str(tmp_path))
+def interrupted_after_two_jobs(monkeypatch: pytest.MonkeyPatch) -> list[list[int]]:
+    """Generate TASK's smoke data (5 jobs of one episode), stopped after 2 jobs; from then on, the list returned
+    collects the episodes of each job that runs."""
     real, ran = M._generate_episodes, []
 
     def stopped_after_two(job):  # noqa: ANN001, ANN202
@@ -172,11 +166,24 @@ def test_an_interrupted_generation_starts_again_from_its_finished_jobs(
     monkeypatch.setattr(M, "_generate_episodes", stopped_after_two)
     with pytest.raises(KeyboardInterrupt):
         M.SUITE.generate(TASK, "smoke", workers=1)
+    ran.clear()
+    monkeypatch.setattr(M, "_generate_episodes", lambda job: ran.append(job[2]) or real(job))
+    return ran
+
+
+def test_an_interrupted_generation_starts_again_from_its_finished_jobs(
+    smoke,  # noqa: ANN001
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A generation stopped after 2 of its 5 jobs (one episode each): the finished ones wait in
+    `<stem>-partial/`; the next generation runs only the jobs not there (a damaged part counts as not there),
+    makes the dataset an uninterrupted generation makes, and removes the spool."""
+    monkeypatch.setenv("HARNESS_HOME", str(tmp_path))
+    ran = interrupted_after_two_jobs(monkeypatch)
     spool = M.SUITE.dataset_path(TASK, "smoke").with_name(f"{TASK}-smoke-seed0-partial")
     assert sorted(p.name for p in spool.iterdir()) == ["job-00000.npz", "job-00001.npz"]
     (spool / "job-00001.npz").write_bytes((spool / "job-00001.npz").read_bytes()[:500])  # cut short
-    ran.clear()
-    monkeypatch.setattr(M, "_generate_episodes", lambda job: ran.append(job[2]) or real(job))
     again = M.SUITE.generate(TASK, "smoke", workers=1)
     assert ran == [[1], [2], [3], [4]]  # episode 0 came from the spool
     np.testing.assert_array_equal(again.observations, smoke.observations)
@@ -284,21 +291,9 @@ def test_a_generation_records_its_numerics_and_remakes_parts_spooled_under_other
     assert smoke.meta["made_with"] == generation.numerics()
     assert fingerprint(smoke)["made_with"] == generation.numerics()
     monkeypatch.setenv("HARNESS_HOME", str(tmp_path))
-    real, ran = M._generate_episodes, []
-
-    def stopped_after_two(job):  # noqa: ANN001, ANN202
-        if len(ran) == 2:
-            raise KeyboardInterrupt
-        ran.append(job[2])
-        return real(job)
-
-    monkeypatch.setattr(M, "_generate_episodes", stopped_after_two)
-    with pytest.raises(KeyboardInterrupt):
-        M.SUITE.generate(TASK, "smoke", workers=1)
+    ran = interrupted_after_two_jobs(monkeypatch)
     other = {"openblas": "Other", "numpy_simd": "X86_V3"}
     monkeypatch.setattr(generation, "numerics", lambda: other)
-    ran.clear()
-    monkeypatch.setattr(M, "_generate_episodes", lambda job: ran.append(job[2]) or real(job))
     again = M.SUITE.generate(TASK, "smoke", workers=1)
     assert ran == [[0], [1], [2], [3], [4]]  # nothing came from the spool
     assert again.meta["made_with"] == other
