@@ -32,8 +32,8 @@ from typing import Any
 
 from harness.cell import Budget, budget_for, prepare, resolve_config, run_group
 from harness.cost import Plan, load_rates, size_factor, slots_for
-from harness.data.dataset import fingerprint
-from harness.environment import lock_status
+from harness.data.dataset import fingerprint, made_with_text
+from harness.environment import lock_status, numerics
 from harness.errors import HarnessError
 from harness.hold import hold_run_dir
 from harness.plugin import Algorithm
@@ -169,12 +169,20 @@ def manifest(
         "git_revision": git_revision(),
         "versions": _versions(),
         "lock": lock_status(),
-        "machine": {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()},
+        "machine": machine(),
         "cells": {
             c.cell_id: {"cell": asdict(c), "config": asdict(configs[c.cell_id]), "budget": asdict(budgets[c.cell_id])}
             for c in cells
         },
     }
+
+
+def machine() -> dict[str, Any]:
+    """The machine a run ran on: platform, Python, CPUs, and the numerical code paths the cells inherit
+    (`harness.environment.numerics`, with XLA_FLAGS where set)."""
+    flags = {"xla_flags": os.environ["XLA_FLAGS"]} if os.environ.get("XLA_FLAGS") else {}
+    cpu = {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()}
+    return {**cpu, "numerics": numerics(), **flags}
 
 
 def with_data(record: dict[str, Any], cells: Sequence[Cell], prints: Mapping[str, dict[str, Any]]) -> dict[str, Any]:
@@ -220,15 +228,31 @@ def check_resumable(store: ResultsStore, record: dict[str, Any], configs: Mappin
 
 def check_same_data(store: ResultsStore, record: dict[str, Any]) -> None:
     """A cell already in DIR must be resumed on the data it started on (where both are recorded)."""
-    before = data_hashes(manifest_records(store.root))
+    records = manifest_records(store.root)
+    before = data_hashes(records)
     for cell_id, entry in record["cells"].items():
         now = entry.get("data", {}).get("arrays")
         other = sorted(before.get(cell_id, set()) - {now})
         if now and other:
             raise HarnessError(
                 f"cell {cell_id} in {store.root} was started on other data (dataset {other[0]}, now {now}): "
-                "its task's dataset changed since; use a new --out"
+                f"its task's dataset changed since{numerics_hint(records, cell_id, other[0], entry['data'])}; "
+                "use a new --out"
             )
+
+
+def numerics_hint(records: Sequence[dict[str, Any]], cell_id: str, before: str, now: Mapping[str, Any]) -> str:
+    """Where the harness generated the data here: the numerical code paths they were made under here and, where
+    recorded, there (`suites.generation.numerics`), as generated data differ in their bits between them."""
+    if "made_with" not in now:
+        return ""
+    entries = [r["cells"][cell_id].get("data") or {} for r in records if cell_id in r.get("cells", {})]
+    then = next((d["made_with"] for d in entries if d.get("arrays") == before and "made_with" in d), None)
+    here = made_with_text(now["made_with"])
+    if then is None:
+        return f" (generated data depend on OpenBLAS's kernel and numpy's SIMD dispatch; here: {here})"
+    fix = "set OPENBLAS_CORETYPE / NPY_DISABLE_CPU_FEATURES to match"
+    return f" (made under {made_with_text(then)}; here under {here}: {fix})"
 
 
 def prepare_key(task: str, algo: Algorithm, config: Any) -> str:

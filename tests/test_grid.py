@@ -107,6 +107,9 @@ def test_smoke_grid_writes_every_row(smoke_grid: Path) -> None:
     assert rows.groupby("cell_id")["final"].sum().eq(1).all()
     manifest = json.loads((smoke_grid / "manifest.json").read_text())
     assert {"command", "git_revision", "versions", "machine", "cells"} <= set(manifest)
+    from harness.environment import numerics
+
+    assert manifest["machine"]["numerics"] == numerics()  # the code paths the cells inherited
     assert manifest["seed_group"] == 1  # the CPU default
     assert len(manifest["cells"]) == 4 and "config" in next(iter(manifest["cells"].values()))
 
@@ -153,6 +156,38 @@ ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
 task = ray.remote(**grid.task_options(grid.GridOptions(out=Path("."))))(lambda: os.getpid())
 print(len({ray.get(task.remote()) for _ in range(3)}))
 """
+
+
+def test_a_cell_resumed_on_other_data_is_refused_naming_the_numerics_it_was_made_under(tmp_path: Path) -> None:
+    """Generated data differ in their bits under another OpenBLAS kernel or numpy SIMD dispatch: the refusal says
+    under which each was made where both are recorded, says what the bits depend on where only today's is, and
+    adds nothing for data the harness did not generate."""
+    from harness.grid import check_same_data
+    from harness.results import ResultsStore
+
+    there = {"numpy_simd": "X86_V3 X86_V4", "openblas": "SkylakeX"}
+    here = {"numpy_simd": "X86_V3 X86_V4", "openblas": "Haswell"}
+
+    def record(arrays: str, made_with: dict | None) -> dict:
+        data = {"arrays": arrays, "inputs": {}} | ({"made_with": made_with} if made_with else {})
+        return {"cells": {"t__a__seed0": {"data": data}}}
+
+    store = ResultsStore(tmp_path)
+    (tmp_path / "manifest.json").write_text(json.dumps(record("blake2b:old", there)))
+    check_same_data(store, record("blake2b:old", here))  # the same bits: resumes
+    with pytest.raises(HarnessError) as refused:
+        check_same_data(store, record("blake2b:new", here))
+    assert "was started on other data (dataset blake2b:old, now blake2b:new)" in str(refused.value)
+    assert (
+        "made under numpy_simd X86_V3 X86_V4, openblas SkylakeX; here under numpy_simd X86_V3 X86_V4, "
+        "openblas Haswell: set OPENBLAS_CORETYPE / NPY_DISABLE_CPU_FEATURES to match" in str(refused.value)
+    )
+    (tmp_path / "manifest.json").write_text(json.dumps(record("blake2b:old", None)))  # recorded before made_with
+    with pytest.raises(HarnessError, match=r"depend on OpenBLAS's kernel and numpy's SIMD dispatch; here: numpy_simd"):
+        check_same_data(store, record("blake2b:new", here))
+    with pytest.raises(HarnessError) as user_file:
+        check_same_data(store, record("blake2b:new", None))
+    assert "OpenBLAS" not in str(user_file.value) and str(user_file.value).endswith("changed since; use a new --out")
 
 
 def test_cell_workers_keep_the_xla_flags_set_here(monkeypatch: pytest.MonkeyPatch) -> None:
