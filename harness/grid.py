@@ -178,8 +178,8 @@ def manifest(
 
 
 def machine() -> dict[str, Any]:
-    """The machine a run ran on: platform, Python, CPUs, and the numerical code paths the cells inherit
-    (`harness.environment.numerics`, with XLA_FLAGS where set)."""
+    """The machine the driver ran on: platform, Python, CPUs, and its numerical code paths, which the cells on this
+    machine inherit (`harness.environment.numerics`, with XLA_FLAGS where set)."""
     flags = {"xla_flags": os.environ["XLA_FLAGS"]} if os.environ.get("XLA_FLAGS") else {}
     cpu = {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()}
     return {**cpu, "numerics": numerics(), **flags}
@@ -243,7 +243,7 @@ def check_same_data(store: ResultsStore, record: dict[str, Any]) -> None:
 
 def numerics_hint(records: Sequence[dict[str, Any]], cell_id: str, before: str, now: Mapping[str, Any]) -> str:
     """Where the harness generated the data here: the numerical code paths they were made under here and, where
-    recorded, there (`suites.generation.numerics`), as generated data differ in their bits between them."""
+    recorded, there (`harness.environment.numerics`), as generated data differ in their bits between them."""
     if "made_with" not in now:
         return ""
     entries = [r["cells"][cell_id].get("data") or {} for r in records if cell_id in r.get("cells", {})]

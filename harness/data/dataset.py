@@ -25,7 +25,7 @@ class GoalDataset:
     `extras` holds per-transition arrays such as qpos/qvel/rewards that some suites need.
     `meta` is free-form; the engine reads `meta["inputs"]` where a suite sets it: {file name: digest} of
     the files the data were made with (e.g. antmaze's ant expert), and `meta["made_with"]` where the harness
-    generated the data: the numerical code paths they were made under (`suites.generation.numerics`); both
+    generated the data: the numerical code paths they were made under (`harness.environment.numerics`); both
     are recorded in the run's manifest, and `made_with` is kept in the cache file.
     """
 
@@ -189,7 +189,7 @@ def file_digest(path: Path) -> str:
 
 
 def made_with_text(made_with: dict[str, str]) -> str:
-    """A `made_with` record (`suites.generation.numerics`) as 'numpy_simd X86_V3 X86_V4, openblas Haswell'."""
+    """A `made_with` record (`harness.environment.numerics`) as 'numpy_simd X86_V3 X86_V4, openblas Haswell'."""
     return ", ".join(f"{k} {v}" for k, v in sorted(made_with.items()))
 
 
