@@ -41,6 +41,15 @@ class RDHRLConfig(hiql.HierarchicalConfig):
     ti_entry: Literal["nearest", "medoid"] = "nearest"
     ti_goal_clip: bool = True  # g itself is the TI target when the own trajectory reaches g before s_z
     te_expectile: float = 0.7
+    # TE's start states s_{t1}: "entries" (region entry steps) | "every-state" (any step; its macro-step ends at
+    # its trajectory's next entry), so TE is trained wherever A^TI, -TRE and -TI read it (algorithms.rdhrl.te)
+    te_starts: Literal["entries", "every-state"] = "entries"
+    # A^TI's baseline at s_t: "te" (Eq. 10: TE(s_z, g) - TE(s_t, g)) | "value" (TE(s_z, g) - V(s_t, g), V trained at
+    # every state); on HIQL's scale only (te_reward="negative")
+    ti_baseline: Literal["te", "value"] = "te"
+    # the categorical head's class g: "one" (weight 1) | "eq10" (Eq. 10's weight, like every class, with
+    # TE(g, g) := the value of being at g: 0 on HIQL's scale, 1 under Eq. 9's reward)
+    ti_goal_class_weight: Literal["one", "eq10"] = "one"
     # "negative": HIQL's -1 per step over the macro-step; "paper": Eq. 9's {0, 1}
     te_reward: Literal["negative", "paper"] = "negative"
     # ablations (Section 4.3, App. G.3)
@@ -52,8 +61,8 @@ class RDHRLConfig(hiql.HierarchicalConfig):
     # acting (the paper is silent; see algorithms.rdhrl.acting)
     ti_hold_steps: int | None = None  # keep g^TI up to this many steps; None = H; 0 = re-plan every step
     ti_reached_steps: float = 5.0  # with ti_hold_steps > 0: re-plan once V says g^TI is this near
-    # categorical, with ti_hold_steps > 0: g^TI also counts as reached within this distance in the goal
-    # features (x-y on the mazes), its region then counts as entered; 0 = only once the agent is in the region
+    # with ti_hold_steps > 0: g^TI also counts as reached within this distance in the reach features (the agent's
+    # x-y on the mazes, else the goal dims); categorical: its region then counts as entered; 0 = no such test
     ti_reached_distance: float = 0.0
     direct_goal_steps: int | None = 0  # g replaces g^TI when V says g is this near; None = 2H; 0 = never
     # "nearest-entry": a Gaussian head's g^TI moved onto the data's nearest region entry state (std units over the
@@ -80,8 +89,10 @@ def validate(cfg: RDHRLConfig) -> None:
         )
     if cfg.ti_head == "categorical" and cfg.ti_target == "2H":
         raise HarnessError("ti_head='categorical' chooses among regions; ti_target='2H' is not one (use 'residual')")
-    if cfg.ti_reached_distance > 0 and cfg.ti_head != "categorical":
-        raise HarnessError("ti_reached_distance is the categorical head's reached test; it needs ti_head='categorical'")
+    if cfg.ti_goal_class_weight != "one" and cfg.ti_head != "categorical":
+        raise HarnessError("ti_goal_class_weight weighs the categorical head's class g; it needs ti_head='categorical'")
+    if cfg.ti_baseline == "value" and (not cfg.train_value or cfg.te_reward != "negative"):
+        raise HarnessError("ti_baseline='value' needs train_value=True and te_reward='negative' (V's scale is HIQL's)")
     if cfg.ti_project != "none" and cfg.ti_head == "categorical":
         raise HarnessError("ti_project moves a Gaussian head's g^TI; the categorical head's already is an entry state")
     if cfg.ti_advantage == "value" and not cfg.train_value:

@@ -4,8 +4,12 @@ entries s_{t1} in z_i -> s_{t2} in z_{i+1}, where s_{t2} is any trajectory's ent
 [t1, t2'] (Eq. 9); and the steps to a goal that V (or TE) implies, which acting reads.
 
 Choices where the paper is silent:
-  * TE start states s_{t1}: region ENTRY steps that have a next entry on their own trajectory (uniform over
-    them); s_{t2} a uniform entry state of z_{i+1} = c_{s_{t2'}} from any trajectory.
+  * TE start states s_{t1} (`te_starts`): "entries" = region ENTRY steps that have a next entry on their own
+    trajectory (uniform over them; the paper's skeleton pairs z_i -> z_{i+1}); "every-state" = every step with
+    a next entry on its own trajectory, its macro-step ending at that entry (d = the steps to it, Eq. 9's
+    reward over them), so TE is trained wherever TI's A^TI, RD-HRL-TRE and RD-HRL-TI read it (App. G.3 says
+    TE is "not for any states in the dataset", Eq. 10 reads TE(s_t, g) at any s_t: the paper is two-sided).
+    Either way s_{t2} is a uniform entry state of z_{i+1} = c_{s_{t2'}} from any trajectory.
   * TE goals: HIQL's value-goal mixture relative to t1 (current / geometric future / random).
   * TE rewards (`te_reward`): "negative" (default) is HIQL's -1 per step summed over the macro-step,
     r = -(1 - gamma^k) / (1 - gamma) with k = steps until g is reached on [t1, t2'] (then the backup stops)
@@ -27,7 +31,10 @@ import jax.numpy as jnp
 from algorithms import hiql
 from algorithms.common.networks import AgentState, GoalValue
 from algorithms.rdhrl.config import RDHRLConfig
-from harness.data.samplers import Tables, mixed_goals
+from harness.data.samplers import Tables, dataset_size, future_uniform, mixed_goals
+
+
+TE_START_TABLES = {"entries": "te_start_index", "every-state": "te_every_index"}  # te_starts -> its TRE table
 
 
 @cache
@@ -44,7 +51,8 @@ def te_values(cfg: RDHRLConfig, te_params: dict, obs: jax.Array, goals: jax.Arra
 def te_batch(key: jax.Array, tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.Array]:
     """Eq. 8-9: (s_{t1}, s_{t2}, g, r_{t1,t2}, d) for the TE update, all index arithmetic.
 
-    t1: a uniform entry step with a next entry on its own trajectory tau; t2' = that next entry
+    t1: a uniform start (`te_starts`: an entry step, or any step) with a next entry on its own trajectory
+    tau; t2' = that next entry
     (tau enters z_{i+1} = c_{s_{t2'}} there, d = t2' - t1); s_{t2}: a uniform entry state of z_{i+1}
     from any trajectory (cross_trajectory) or s_{t2'} itself (RD-HRL-CU). r = 1 iff the goal index
     lies in [t1, t2'] on tau (Eq. 9); the reward is `te_reward`'s (see the module docstring).
@@ -53,7 +61,7 @@ def te_batch(key: jax.Array, tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.
     """
     k_uniform, k_goal = jax.random.split(key)
     u_start, u_region = jax.random.uniform(k_uniform, (2, cfg.batch_size))
-    starts = tables["te_start_index"]
+    starts = tables[TE_START_TABLES[cfg.te_starts]]
     n_starts = starts.shape[0]
     t1 = starts[jnp.minimum(jnp.floor(u_start * n_starts).astype(jnp.int32), n_starts - 1)]
     t2_own = tables["next_entry_index"][t1]
@@ -115,6 +123,62 @@ def te_loss(params: dict, target_params: dict, batch: dict, cfg: RDHRLConfig) ->
         "te_cross_frac": batch["te_cross"].mean(),
         "te_distance": batch["te_distance"].mean(),
     }
+
+
+# ---------------------------------------------------------------- TE's and V's error against the data
+
+
+def data_value(steps: jax.Array, discount: float) -> jax.Array:
+    """The data's own discounted step count to a goal `steps` ahead on the trajectory, on HIQL's scale (-1 per
+    step until the goal): -(1 - gamma^k) / (1 - gamma). An optimal value is at least this (the data's path is
+    one path), so an error below 0 is pessimism and above 0 optimism or a shorter path elsewhere."""
+    return -(1.0 - jnp.power(discount, steps.astype(jnp.float32))) / (1.0 - discount)
+
+
+def data_error_batch(key: jax.Array, tables: Tables, cfg: RDHRLConfig) -> dict[str, jax.Array]:
+    """Rows to measure TE and V against `data_value`: batch_size / 2 uniform region entry steps and as many
+    uniform dataset steps (counted off entries where they are not entry steps), each with a uniform future
+    goal of its own trajectory (HIQL's high-level goal rule), so the two sets share one goal distribution."""
+    k_entry, k_any, k_goal = jax.random.split(key, 3)
+    half = max(cfg.batch_size // 2, 1)
+    entries = tables["entry_steps"]
+    t_entry = entries[jax.random.randint(k_entry, (half,), 0, entries.shape[0])]
+    t_any = jax.random.randint(k_any, (half,), 0, dataset_size(tables))
+    t = jnp.concatenate([t_entry, t_any])
+    goal = future_uniform(k_goal, t, tables["end_index"][t])
+    at_entry = tables["is_entry"][t]
+    obs = tables["observations"]
+    return {
+        "data_observations": obs[t],
+        "data_goals": obs[goal],
+        "data_values": data_value(goal - t, cfg.discount),
+        "data_at_entry": at_entry.astype(jnp.float32),
+        "data_off_entry": (~at_entry).astype(jnp.float32),
+    }
+
+
+def te_on_value_scale(te: jax.Array, cfg: RDHRLConfig) -> jax.Array:
+    """TE on HIQL's scale: as it is ("negative" reward), or from TE = gamma^k ("paper") -(1 - TE) / (1 - gamma)."""
+    return -(1.0 - te) / (1.0 - cfg.discount) if cfg.te_reward == "paper" else te
+
+
+def data_errors(state: AgentState, batch: dict) -> dict[str, jax.Array]:
+    """TE's (and, with a value, V's) mean absolute and mean signed error against the data's own discounted
+    step count to g, at region entry states and at the states off entries (`data_error_batch`)."""
+    cfg = state.config
+    obs, goals, truth = batch["data_observations"], batch["data_goals"], batch["data_values"]
+    estimates = {"te": te_on_value_scale(te_values(cfg, state.params["te"], obs, goals), cfg)}
+    if cfg.train_value:
+        estimates["v"] = hiql.goal_values(hiql.state_networks(state).value, state.params["value"], obs, goals)
+    out = {}
+    for name, estimate in estimates.items():
+        error = estimate - truth
+        for where in ("at_entry", "off_entry"):
+            mask = batch[f"data_{where}"]
+            n = jnp.maximum(mask.sum(), 1.0)
+            out[f"{name}_data_error_{where}"] = (jnp.abs(error) * mask).sum() / n
+            out[f"{name}_data_bias_{where}"] = (error * mask).sum() / n
+    return out
 
 
 # ---------------------------------------------------------------- steps to a goal (acting)

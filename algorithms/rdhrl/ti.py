@@ -17,9 +17,15 @@ behind the defaults):
     s + Delta(s, g); "categorical" = a softmax over Z + {g} ("TI selects z in Z", App. G.10's distribution over
     regions), whose choice is a region (or g); what pi^h receives for a region is a concrete state of it,
     `ti_entry`: "nearest" (default) = the region's entry state in the data nearest the agent in the cluster
-    features (x-y on the mazes), "medoid" = its one representative entry (region_medoids). The categorical
-    head's goal-clip rows (class g) weigh 1: their advantage TE(g, g) - TE(s_t, g) is the largest possible by
-    construction and would pull the head towards g.
+    features (x-y on the mazes), "medoid" = its one representative entry (region_medoids).
+  * ti_goal_class_weight (categorical): the goal-clip rows (class g) weigh "one" (default) or "eq10": Eq. 10's
+    weight like every region class, with TE(g, g) := the value of being at g (0 on HIQL's scale, 1 under Eq. 9's
+    reward), not the network's estimate. Under per-step weights a goal row's A/d = (1 - gamma^k) / ((1 - gamma) d)
+    is at most 1, the same bound as a region row on a shortest path, so "eq10" does not pull the head to g more
+    than a right-way region does; weight 1 instead gives class g a few percent of the TI weight
+    (ti_goal_weight_share against ti_goal_adv_weight_share in the rows).
+  * ti_baseline: A^TI's second term is TE(s_t, g) (Eq. 10, default) or V(s_t, g) ("value"), for a TE trained
+    only at entries (te_starts="entries") read at arbitrary s_t.
   * ti_weighting: "beta-d" (literal) = exp(beta^d A^TI) (beta = ti_alpha, None = the task's AWR temperature
     high_alpha, Eq. 10's beta being Eq. 3's; beta^d capped at TI_TEMPERATURE_CAP); "per-step" (default) =
     exp(ti_alpha A^TI / d), the advantage per step of the macro-step, so near and far right-way targets are
@@ -105,7 +111,8 @@ class TIHead(Protocol):
 class GaussianTI:
     """TI(g^TI | s, g) = N(mean, I) over the observation: the network's output ("absolute", Eq. 10 read
     literally) or s + Delta(s, g) ("residual"). Acting, it tracks no region; a held g^TI is reached once V
-    says it is within ti_reached_steps."""
+    says it is within ti_reached_steps, or (ti_reached_distance > 0) once the agent is that near it in the
+    reach features (x-y on the mazes), as the full-state V test rarely fires on the ant's 29-D g^TI."""
 
     residual: bool
 
@@ -142,9 +149,13 @@ class GaussianTI:
         return jnp.full(obs.shape[:-1], -1, jnp.int32)
 
     def reached(self, state: AgentState, memory: dict, obs: jax.Array, here: jax.Array) -> jax.Array:
-        if state.config.ti_reached_steps <= 0:  # no reach test: g^TI is held for ti_hold_steps
-            return jnp.zeros(obs.shape[:-1], bool)
-        return steps_to_goal(state, obs, memory["target"]) <= state.config.ti_reached_steps
+        cfg = state.config
+        by_value = jnp.zeros(obs.shape[:-1], bool)  # ti_reached_steps <= 0: no V test
+        if cfg.ti_reached_steps > 0:
+            by_value = steps_to_goal(state, obs, memory["target"]) <= cfg.ti_reached_steps
+        if cfg.ti_reached_distance <= 0:
+            return by_value
+        return by_value | near_in_reach_features(state, obs, memory["target"])
 
 
 @dataclass(frozen=True)
@@ -168,11 +179,12 @@ class CategoricalTI:
     def imitation(
         self, state: AgentState, out: jax.Array, batch: dict, adv_weights: jax.Array, to_goal: jax.Array
     ) -> tuple[jax.Array, jax.Array, dict]:
-        weights = jnp.where(to_goal > 0, 1.0, adv_weights)  # class g: no advantage (see the module docstring)
+        if state.config.ti_goal_class_weight == "one":  # class g weighs 1 (see the module docstring)
+            adv_weights = jnp.where(to_goal > 0, 1.0, adv_weights)
         log_prob = jnp.take_along_axis(jax.nn.log_softmax(out), batch["ti_label"][:, None], -1)[:, 0]
         rows = batch["ti_valid"] * (1.0 - to_goal)  # region targets
         errors = entry_errors(state, batch["observations"], batch["ti_targets"], batch["ti_label"], rows)
-        return weights, log_prob, errors
+        return adv_weights, log_prob, errors
 
     def choose(
         self,
@@ -197,7 +209,7 @@ class CategoricalTI:
         inside = (here >= 0) & (here == memory["target_class"])
         if state.config.ti_reached_distance <= 0:
             return inside
-        return inside | near_in_goal_features(state, obs, memory["target"])
+        return inside | near_in_reach_features(state, obs, memory["target"])
 
 
 TI_HEADS: dict[str, TIHead] = {
@@ -300,9 +312,10 @@ def region_of(state: AgentState, obs: jax.Array) -> jax.Array:
     return state.constants["region_class"][cluster]
 
 
-def near_in_goal_features(state: AgentState, obs: jax.Array, target: jax.Array) -> jax.Array:
-    """Whether `target` is within ti_reached_distance of `obs` in the goal features (x-y on the mazes)."""
-    dims = state.constants["goal_dims"]
+def near_in_reach_features(state: AgentState, obs: jax.Array, target: jax.Array) -> jax.Array:
+    """Whether `target` is within ti_reached_distance of `obs` in the reach features (the agent's x-y on the
+    mazes, the goal dims elsewhere)."""
+    dims = state.constants["reach_dims"]
     return jnp.linalg.norm(obs[..., dims] - target[..., dims], axis=-1) <= state.config.ti_reached_distance
 
 
@@ -366,6 +379,11 @@ def ti_weights(adv: jax.Array, distance: jax.Array, cfg: RDHRLConfig) -> jax.Arr
     return awr_weights(adv, jnp.minimum(jnp.power(beta, d), TI_TEMPERATURE_CAP))
 
 
+def value_at_goal(cfg: RDHRLConfig) -> float:
+    """TE(g, g): 0 on HIQL's scale (-1 per step until g), 1 under Eq. 9's reward (g reached)."""
+    return 1.0 if cfg.te_reward == "paper" else 0.0
+
+
 def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
     return (x * mask).sum() / jnp.maximum(mask.sum(), 1.0)
 
@@ -377,13 +395,19 @@ def ti_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, di
     obs, goals, s_z, mask = batch["observations"], batch["high_actor_goals"], batch["ti_targets"], batch["ti_valid"]
     b = obs.shape[0]
     stacked = hiql.pairs((s_z, goals), (obs, goals))
+    value = hiql.state_networks(state).value if cfg.train_value else None
     if cfg.ti_advantage == "te":
         v = te_values(cfg, jax.lax.stop_gradient(params["te"]), *stacked)
     else:
-        v = hiql.goal_values(hiql.state_networks(state).value, jax.lax.stop_gradient(params["value"]), *stacked)
-    adv = v[:b] - v[b:]
-    adv_weights = ti_weights(adv, batch["ti_distance"], cfg)
+        v = hiql.goal_values(value, jax.lax.stop_gradient(params["value"]), *stacked)
+    at_target, baseline = v[:b], v[b:]
     to_goal = batch["ti_to_goal"] * mask
+    if cfg.ti_goal_class_weight == "eq10":  # TE(g, g) := the value of being at g (class g by Eq. 10)
+        at_target = jnp.where(to_goal > 0, value_at_goal(cfg), at_target)
+    if cfg.ti_baseline == "value":  # A^TI = TE(s_z, g) - V(s_t, g)
+        baseline = hiql.goal_values(value, jax.lax.stop_gradient(params["value"]), obs, goals)
+    adv = at_target - baseline  # Eq. 10's A^TI
+    adv_weights = ti_weights(adv, batch["ti_distance"], cfg)
     out = ti_head_output(state, params["ti"], obs, goals)
     weights, log_prob, extra = ti_head(cfg).imitation(state, out, batch, adv_weights, to_goal)
     loss = -masked_mean(weights * log_prob, mask)

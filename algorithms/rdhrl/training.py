@@ -10,7 +10,7 @@ import numpy as np
 from algorithms import hiql
 from algorithms.common.networks import AgentState, apply_gradients, new_state
 from algorithms.rdhrl.config import RDHRLConfig
-from algorithms.rdhrl.te import te_batch, te_loss, te_network, te_values
+from algorithms.rdhrl.te import data_error_batch, data_errors, te_batch, te_loss, te_network, te_values
 from algorithms.rdhrl.ti import entries_by_class, ti_batch, ti_loss, ti_network
 from harness.data.samplers import Tables, hierarchical_batch
 from harness.plugin import Spec
@@ -33,6 +33,7 @@ def init(key: jax.Array, spec: Spec, config: RDHRLConfig) -> AgentState:
     constants = {
         "region_states": region_states,
         "goal_dims": goal_dims,
+        "reach_dims": jnp.asarray(spec.prepared.get("reach_dims", goal_dims), jnp.int32),
         "cluster_dims": dims,
         "cluster_centers": jnp.asarray(spec.prepared.get("cluster_centers", np.zeros((0, len(dims)))), jnp.float32),
         "region_class": jnp.asarray(spec.prepared.get("region_class", np.zeros(0)), jnp.int32),
@@ -44,10 +45,12 @@ def init(key: jax.Array, spec: Spec, config: RDHRLConfig) -> AgentState:
 
 
 def sample(key: jax.Array, tables: Tables, config: RDHRLConfig) -> dict:
-    """HIQL's batch, TE's (Eq. 8-9) and, with TI, TI's targets and pi^h's pairs for them (Eq. 10, 3)."""
+    """HIQL's batch, TE's (Eq. 8-9), with TI TI's targets and pi^h's pairs for them (Eq. 10, 3), and the rows
+    that measure TE and V against the data (their own key, so the training batches do not depend on them)."""
     k_hiql, k_te = jax.random.split(key)
     batch = hierarchical_batch(k_hiql, tables, config.batch_size, config.sampling())
     batch.update(te_batch(k_te, tables, config))
+    batch.update(data_error_batch(jax.random.fold_in(key, 1), tables, config))
     if config.use_ti:
         batch.update(ti_batch(batch, tables, config))
     return batch
@@ -79,5 +82,7 @@ def rdhrl_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array,
 
 
 def update(state: AgentState, batch: dict) -> tuple[AgentState, dict]:
+    """One gradient step of every part; the metrics add TE's and V's error against the data (before the step)."""
     grads, metrics = jax.grad(rdhrl_loss, has_aux=True)(state.params, state, batch)
+    metrics = {**metrics, **data_errors(state, batch)}
     return apply_gradients(state, grads, state.config.lr, ["value", "te"], state.config.tau), metrics

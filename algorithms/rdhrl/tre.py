@@ -80,6 +80,9 @@ def tre_tables(
         "far_entry_valid": far_valid,
         "region_class": region_class,  # cluster id -> index into Z (categorical TI), -1 outside Z
         "te_start_index": te_start.astype(np.int32),  # entry steps t1 with a next entry on their trajectory
+        "te_every_index": np.flatnonzero(skeleton.has_next_entry).astype(np.int32),  # any such step (te_starts)
+        "entry_steps": skeleton.entry_index,  # every region entry step (TE's and V's error at entries)
+        "is_entry": skeleton.entry,
         "region_entry_ptr": index.region_entry_ptr,
         "region_entry_idx": index.region_entry_idx,
     }
@@ -118,6 +121,12 @@ def cluster_dims(dataset: GoalDataset, config: RDHRLConfig) -> list[int]:
     return dataset.goal_index.tolist() if config.cluster_features == "goal" else list(range(dataset.obs_dim))
 
 
+def reach_dims(dataset: GoalDataset) -> list[int]:
+    """The dims a held g^TI's distance test reads (ti_reached_distance): the agent's x-y (POSITION_DIMS) in a maze
+    dataset, whose goals may be full states (the ant's 29), else the suite's goal dims."""
+    return list(POSITION_DIMS) if maze_of(dataset.meta) is not None else dataset.goal_index.tolist()
+
+
 def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
     """TRE: features -> K-Means (Eq. 5, N fixed or by App. C) -> FDI (Eq. 6) -> Z -> skeletons,
     plus each region's representative entry state (the categorical TI's g^TI for that region)."""
@@ -142,6 +151,7 @@ def prepare(dataset: GoalDataset, config: RDHRLConfig) -> Prepared:
         "entry_states": obs[skeleton.entry_index].astype(np.float32),  # every region entry of the data
         "entry_class": tables["region_class"][skeleton.entry_region],
         "goal_dims": goal_dims,
+        "reach_dims": reach_dims(dataset),
         "cluster_dims": dims,
         "cluster_centers": clustering.centers.astype(np.float32),
         "region_class": tables["region_class"],

@@ -44,20 +44,29 @@ RDHRL = _algorithm(
 )
 
 
+# The paper read literally, on every suite: it takes HIQL's settings rows (Table 4: "other hyperparameters consistent
+# with HIQL") but none of the family's TRE rows (x-y features on the ant, >= 4 successors for Z, N per maze).
 RDHRL_PAPER = _algorithm(
     "rdhrl-paper",
     "RD-HRL (literal)",
-    "RD-HRL read literally: TI = Gaussian over the next region entry (episode end if none), "
-    "weight exp(beta^d A), Eq. 9's {0,1} TE reward, re-planned every step",
+    "RD-HRL read literally: K-Means on the goal dims with N by App. C, Z = {FDI > 0}, TI = Gaussian over the "
+    "next region entry (episode end if none), weight exp(beta^d A) with its own beta, Eq. 9's {0,1} TE reward, "
+    "re-planned every step",
     RDHRLConfig(
+        cluster_features="goal",  # Eq. 5 over {s ~ D} in the goal dims (Table 4: 29 on antmaze)
+        n_clusters=None,  # App. C: the third difference of the WCSS curve
+        min_future_clusters=3,  # Z = {c : FDI(c) > 0}
         ti_target="next-entry",
         ti_goal_clip=False,
         ti_head="absolute",
         ti_weighting="beta-d",
-        ti_alpha=None,  # beta = the task's AWR temperature (Eq. 10's beta is Eq. 3's)
+        # Eq. 10's beta: the paper gives no value. 1.0 makes beta^d = 1 at every d, i.e. AWR at temperature 1 on
+        # A^TI; a beta > 1 (HIQL's 3) with the 1e4 cap on beta^d is close to a sign filter on A^TI.
+        ti_alpha=1.0,
         te_reward="paper",
         ti_hold_steps=0,
     ),
+    families=("hierarchical", "hierarchical-awr"),  # not "rdhrl": the family's suite rows do not reach it
 )
 
 
@@ -65,8 +74,8 @@ RDHRL_TRE = _algorithm(
     "rdhrl-tre",
     "RD-HRL-TRE",
     "RD-HRL-TRE: TI learns s_{t+2H} instead of transition regions",
-    RDHRLConfig(ti_target="2H", ti_head="residual"),
-)  # s_{t+2H} is no region: a state head
+    RDHRLConfig(ti_target="2H"),
+)  # s_{t+2H} is no region: it needs a state head, as the default's (one field from it, tested)
 
 
 RDHRL_HP = _algorithm(
