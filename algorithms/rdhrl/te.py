@@ -33,7 +33,6 @@ from algorithms.common.networks import AgentState, GoalValue
 from algorithms.rdhrl.config import RDHRLConfig
 from harness.data.samplers import Tables, dataset_size, future_uniform, mixed_goals
 
-
 TE_START_TABLES = {"entries": "te_start_index", "every-state": "te_every_index"}  # te_starts -> its TRE table
 
 
