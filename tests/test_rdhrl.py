@@ -141,6 +141,9 @@ def test_cluster_features_choose_the_dims_k_means_sees() -> None:
         ({"ti_head": "categorical", "ti_target": "2H"}, "ti_head='categorical' chooses among regions"),
         ({"ti_advantage": "value", "train_value": False}, "ti_advantage='value' needs train_value=True"),
         ({"ti_head": "categorical", "ti_project": "nearest-entry"}, "ti_project moves a Gaussian head's g^TI"),
+        ({"ti_goal_class_weight": "eq10"}, "ti_goal_class_weight weighs the categorical head's class g"),
+        ({"ti_baseline": "value", "te_reward": "paper"}, "ti_baseline='value' needs train_value=True and te_reward"),
+        ({"te_starts": "all"}, "rdhrl: te_starts must be 'entries' or 'every-state'; got 'all'"),
         ({"te_reward": "papr"}, "rdhrl: te_reward must be 'negative' or 'paper'; got 'papr'"),  # the engine's
     ],
 )
@@ -189,6 +192,56 @@ def test_te_pairs_follow_eq_8_and_9() -> None:
     cross = EPISODE[t2] != EPISODE[t1]
     np.testing.assert_array_equal(b["te_cross"], cross.astype(np.float32))
     assert 0.3 < cross.mean() < 0.7  # 2 entries per region, one on another trajectory
+
+
+# te_starts="every-state": every step with a next entry on its own trajectory (A 0-4, B 7, C 12-14)
+TOY_EVERY_START = [0, 1, 2, 3, 4, 7, 12, 13, 14]
+TOY_ENTRY_STATES = {3: {3, 8}, 5: {5, 13}, 8: {3, 8}, 13: {5, 13}, 15: {0, 15}}  # t2' -> z_{i+1}'s entry states
+
+
+def test_te_from_every_state_ends_its_macro_step_at_the_next_entry() -> None:
+    """te_starts="every-state": s_{t1} is any step with a next entry on its trajectory, entry or not; the
+    macro-step ends at that entry t2' (d = t2' - t1, Eq. 9's reward over [t1, t2']) and bootstraps from any
+    trajectory's entry of its region, as from an entry start."""
+    cfg = config("rdhrl", batch_size=4096, te_starts="every-state")
+    b = jax.tree.map(np.asarray, sample(jax.random.PRNGKey(0), toy_tables(), cfg))
+    t1, t2p, t2, g = b["te_indices"], b["te_next_entry"], b["te_target_index"], b["te_goal_index"]
+    assert set(t1.tolist()) == set(TOY_EVERY_START)
+    np.testing.assert_array_equal(t2p, np.array(TOY_NEXT_ENTRY)[t1])
+    np.testing.assert_array_equal(b["te_distance"], t2p - t1)
+    for start in TOY_EVERY_START:
+        assert set(t2[t1 == start].tolist()) == TOY_ENTRY_STATES[TOY_NEXT_ENTRY[start]], start
+    off = t1 == 1  # a non-entry step: 1 -> 3 (d 2), goals 1..3 reached on the way
+    assert set(b["te_distance"][off].tolist()) == {2}
+    np.testing.assert_array_equal(b["te_reached"][off], ((g[off] >= 1) & (g[off] <= 3)).astype(np.float32))
+    k = np.where(b["te_reached"] > 0, g - t1, b["te_distance"])
+    np.testing.assert_allclose(b["te_rewards"], -(1 - cfg.discount**k) / (1 - cfg.discount), rtol=1e-5)
+
+
+def test_data_error_rows_and_their_errors_by_hand() -> None:
+    """TE's and V's error against the data: half the rows are region entries, half uniform steps (off-entry
+    where they are no entry), each with a future goal of its own trajectory and the data's discounted step
+    count -(1 - gamma^k) / (1 - gamma); the errors are the masked means of estimate - that count."""
+    cfg = config("rdhrl", batch_size=512)
+    b = jax.tree.map(np.asarray, sample(jax.random.PRNGKey(5), toy_tables(), cfg))
+    t, g = b["data_observations"][:, 0].astype(int), b["data_goals"][:, 0].astype(int)
+    entries = {0, 3, 5, 8, 13, 15}
+    assert set(t[:256].tolist()) == entries and len(set(t[256:].tolist()) - entries) > 5
+    np.testing.assert_array_equal(b["data_at_entry"], np.isin(t, list(entries)).astype(np.float32))
+    np.testing.assert_array_equal(b["data_off_entry"], 1.0 - b["data_at_entry"])
+    assert (EPISODE[g] == EPISODE[t]).all() and (g >= t).all()
+    np.testing.assert_allclose(b["data_values"], -(1 - cfg.discount ** (g - t)) / (1 - cfg.discount), rtol=1e-5)
+    state = _perturb(_state("rdhrl"), "te")
+    errors = rdhrl.data_errors(state, b)
+    te = np.asarray(rdhrl.te_values(state.config, state.params["te"], b["data_observations"], b["data_goals"]))
+    for where in ("at_entry", "off_entry"):
+        mask = b[f"data_{where}"] > 0
+        np.testing.assert_allclose(
+            errors[f"te_data_error_{where}"], np.abs(te - b["data_values"])[mask].mean(), rtol=1e-4
+        )
+        np.testing.assert_allclose(errors[f"te_data_bias_{where}"], (te - b["data_values"])[mask].mean(), rtol=1e-4)
+    assert {"v_data_error_at_entry", "v_data_error_off_entry"} <= set(errors)
+    assert "v_data_error_at_entry" not in rdhrl.data_errors(_state("rdhgcbc"), b)  # no V to measure
 
 
 def test_cu_never_crosses_trajectories(smoke_data) -> None:
@@ -470,6 +523,21 @@ def test_categorical_ti_reaches_a_held_entry_in_the_goal_features() -> None:
         np.testing.assert_array_equal(after["last_region"], np.where(replanned, 1, -1))
 
 
+def test_gaussian_ti_reaches_a_held_target_in_the_reach_features() -> None:
+    """A Gaussian head with ti_reached_distance re-plans once the agent is that near its held g^TI in the
+    reach features (dims 0-1 here, as x-y on the ant), whatever the other dims say; farther, or with 0 (the
+    default, V's test off here), g^TI is held."""
+    spec = Spec(3, 2, {**SPEC.prepared, "goal_dims": [0, 1, 2], "reach_dims": [0, 1]})
+    obs, goals = jnp.array([[4.0, 4.0, 0.0], [4.0, 4.0, 0.0]]), jnp.full((2, 3), 9.0)
+    targets = jnp.array([[4.5, 4.0, 30.0], [4.0, 7.0, 0.0]])  # 0.5 away in x-y (30 in dim 2), and 3.0
+    for distance, replanned in [(1.0, [True, False]), (0.0, [False, False])]:
+        cfg = config("rdhrl", ti_hold_steps=100, ti_reached_steps=0.0, ti_reached_distance=distance)
+        state = rdhrl.init(jax.random.PRNGKey(0), spec, cfg)
+        memory = rdhrl.act_init(state, obs, goals) | {"target": targets, "age": jnp.array([5, 5])}
+        _, after, _ = jax.jit(rdhrl.act_step)(state, memory, obs, goals, KEY, 0.0)
+        np.testing.assert_array_equal(after["age"] == 1, replanned, err_msg=f"distance {distance}")
+
+
 def test_categorical_goal_rows_weigh_one() -> None:
     """Goal-clip rows (class g) are imitated with weight 1, whatever TE's advantage says."""
     state = _perturb(_state("rdhrl", ti_head="categorical"), "te")
@@ -490,12 +558,71 @@ def test_categorical_goal_rows_weigh_one() -> None:
     np.testing.assert_allclose(metrics["ti_goal_weight_share"], 1.0)
 
 
-def test_literal_ti_weights_use_the_tasks_awr_temperature() -> None:
-    """rdhrl-paper: Eq. 10's exp(beta^d A) with beta = the task's AWR temperature (high_alpha)."""
+def _goal_rows_batch() -> dict:
+    return {
+        "observations": OBS,
+        "high_actor_goals": GOALS,
+        "ti_targets": GOALS,
+        "ti_valid": jnp.ones(6),
+        "ti_distance": jnp.arange(6) + 5,
+        "ti_label": jnp.full(6, 3),
+        "ti_to_goal": jnp.ones(6),
+        "ti_fallback": jnp.zeros(6),
+    }
+
+
+def test_categorical_goal_class_weighs_by_eq_10() -> None:
+    """ti_goal_class_weight="eq10": a class-g row's weight is Eq. 10's, exp(ti_alpha A^TI / d) clipped, with
+    A^TI = TE(g, g) - TE(s_t, g) and TE(g, g) := 0 (HIQL's scale), not 1 and not the network's TE(g, g)."""
+    state = _perturb(_state("rdhrl", ti_head="categorical", ti_goal_class_weight="eq10"), "te")
+    batch = _goal_rows_batch()
+    loss, _ = rdhrl.ti_loss(state.params, state, batch)
+    te_here = rdhrl.te_values(state.config, state.params["te"], OBS, GOALS)
+    weights = rdhrl.ti_weights(0.0 - te_here, batch["ti_distance"], state.config)
+    assert float(jnp.abs(weights - 1.0).max()) > 0.1  # the weights are not all 1
+    out = rdhrl.ti_head_output(state, state.params["ti"], OBS, GOALS)
+    np.testing.assert_allclose(loss, -(weights * jax.nn.log_softmax(out)[:, 3]).mean(), rtol=1e-5)
+
+
+def test_ti_baseline_from_v_reads_v_at_s_t() -> None:
+    """ti_baseline="value": A^TI = TE(s_z, g) - V(s_t, g): the TI loss then moves with V; with "te" it does not."""
+    batch = {**_goal_rows_batch(), "ti_to_goal": jnp.zeros(6), "ti_targets": OBS + 1.0}
+    for baseline, reads_v in (("value", True), ("te", False)):
+        state = _state("rdhrl", ti_baseline=baseline)
+        before = float(rdhrl.ti_loss(state.params, state, batch)[0])
+        after = float(rdhrl.ti_loss(_perturb(state, "value").params, state, batch)[0])
+        assert (abs(before - after) > 1e-6) == reads_v, baseline
+
+
+def test_literal_ti_weights_use_their_own_beta() -> None:
+    """rdhrl-paper: Eq. 10's exp(beta^d A) with its own beta (ti_alpha = 1: beta^d = 1, whatever the task's AWR
+    temperature); beta = None falls back to that temperature, with beta^d capped."""
     adv, d = jnp.array([1e-3, -1e-3, 1e-4]), jnp.array([2, 3, 9])
     cfg = config("rdhrl-paper", high_alpha=3.0)
+    np.testing.assert_allclose(rdhrl.ti_weights(adv, d, cfg), np.exp(np.asarray(adv)), rtol=1e-5)
+    awr = config("rdhrl-paper", high_alpha=3.0, ti_alpha=None)
     beta_d = np.minimum(3.0 ** np.array([2, 3, 9]), rdhrl.TI_TEMPERATURE_CAP)
-    np.testing.assert_allclose(rdhrl.ti_weights(adv, d, cfg), np.exp(beta_d * np.asarray(adv)), rtol=1e-5)
+    np.testing.assert_allclose(rdhrl.ti_weights(adv, d, awr), np.exp(beta_d * np.asarray(adv)), rtol=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("suite", "task"), [("antmaze", "antmaze-large-navigate"), ("pointmaze", "pointmaze-large-stitch")]
+)
+def test_literal_rdhrl_ignores_the_familys_suite_rows(suite: str, task: str) -> None:
+    """rdhrl-paper resolves to the paper's TRE on every task (goal dims, N by App. C, Z = {FDI > 0}) while
+    rdhrl takes the suite's TRE rows; both take HIQL's rows (the hierarchical families)."""
+    from harness.cell import Cell, resolve_config
+
+    literal = resolve_config(Cell(suite, task, "rdhrl-paper", 0, "cpu", ()))
+    default = resolve_config(Cell(suite, task, "rdhrl", 0, "cpu", ()))
+    hiql_cfg = resolve_config(Cell(suite, task, "hiql", 0, "cpu", ()))
+    assert (literal.cluster_features, literal.n_clusters, literal.min_future_clusters) == ("goal", None, 3)
+    assert (default.n_clusters, default.min_future_clusters) != (None, 3)
+    assert (literal.high_alpha, literal.waysteps, literal.high_p_randomgoal) == (
+        hiql_cfg.high_alpha,
+        hiql_cfg.waysteps,
+        hiql_cfg.high_p_randomgoal,
+    )
 
 
 def test_ti_target_is_held_until_the_hold_limit() -> None:
@@ -580,7 +707,7 @@ def test_each_ti_head_value_is_one_head_object() -> None:
 def test_variant_configs() -> None:
     base = config("rdhrl")
     expected = {
-        "rdhrl-tre": {"ti_target": "2H", "ti_head": "residual"},
+        "rdhrl-tre": {"ti_target": "2H"},
         "rdhrl-hp": {"use_high_policy": False},
         "rdhrl-te": {"ti_advantage": "value"},
         "rdhrl-cu": {"cross_trajectory": False},
@@ -595,6 +722,9 @@ def test_variant_configs() -> None:
     }
     for name, diff in expected.items():
         assert config(name) == dataclasses.replace(base, **diff), name
+    for name in ("rdhrl-tre", "rdhrl-hp", "rdhrl-te", "rdhrl-cu", "rdhrl-ti"):  # each ablation: one field away
+        cfg = config(name)
+        assert sum(getattr(cfg, f.name) != getattr(base, f.name) for f in dataclasses.fields(base)) == 1, name
     cpu = config("rdhrl", "cpu")
     assert cpu.batch_size == 128 and cpu.value_hidden_dims == (256, 256) and cpu.te_hidden_dims == (256, 256)
     with pytest.raises(HarnessError):

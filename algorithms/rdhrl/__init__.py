@@ -33,7 +33,7 @@ made before the split pickle it as algorithms.rdhrl.RDHRLConfig) and the functio
 
 from algorithms.rdhrl.acting import act, act_init, act_step, decision_target
 from algorithms.rdhrl.config import RDHRLConfig
-from algorithms.rdhrl.te import steps_from_te, steps_from_value, te_batch
+from algorithms.rdhrl.te import data_error_batch, data_errors, steps_from_te, steps_from_value, te_batch, te_values
 from algorithms.rdhrl.ti import (
     TI_TEMPERATURE_CAP,
     entries_by_class,
@@ -77,6 +77,8 @@ __all__ = [
     "act_init",
     "act_step",
     "cluster_dims",
+    "data_error_batch",
+    "data_errors",
     "decision_target",
     "entries_by_class",
     "init",
@@ -90,6 +92,7 @@ __all__ = [
     "steps_from_te",
     "steps_from_value",
     "te_batch",
+    "te_values",
     "ti_batch",
     "ti_choice",
     "ti_head_output",
