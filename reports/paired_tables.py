@@ -1,7 +1,7 @@
 """Tables of a paired decision for the reports/make-*.sh scripts: arms (columns of `harness report`,
 e.g. `hiql` or `rdhrl[ti_head=categorical]`) from committed run dirs, seeds paired by seed id.
 
-  python reports/paired_tables.py --title T --arm KEY=LABEL ... --pair A,B ... --tasks t1,t2 DIR ...
+  python reports/paired_tables.py --title T --arm KEY=LABEL ... --pair A,B ... --tasks t1,t2 [--metric M ...] DIR ...
 
 A DIR may be `DIR:algo,...` (those algorithms' cells only) and may end in `@task,...` (those tasks' cells only).
 
@@ -141,6 +141,33 @@ def tables(
     return "\n".join(out)
 
 
+def metric_tables(rows: pd.DataFrame, arms: dict[str, str], metrics: Sequence[str]) -> str:
+    """Each training metric (a row column without its "metric/" prefix) per task and arm: mean ± std over seeds at
+    each evaluation step (n seeds), so a diagnostic is read beside the scores."""
+    out = ["\n## Training metrics (mean ± std over seeds at each evaluation; n seeds)\n"]
+    for metric in metrics:
+        column = f"metric/{metric}"
+        if column not in rows.columns:
+            out += [f"{metric}: in no row.\n"]
+            continue
+        stats = rows.groupby(["task", "key", "step"])[column].agg(["mean", "std", "count"]).reset_index()
+        for task, part in stats.groupby("task"):
+            keys = [k for k in arms if (part["key"] == k).any() and part.loc[part["key"] == k, "count"].sum() > 0]
+            out += [f"{metric}, {task}:\n", "| step | " + " | ".join(arms[k] for k in keys) + " |"]
+            out += ["|---:|" + "---:|" * len(keys)]
+            for step, at in part.groupby("step"):
+                by_key = at.set_index("key")
+                cells = [
+                    f"{by_key.loc[k, 'mean']:.2f} ± {by_key.loc[k, 'std']:.2f} ({by_key.loc[k, 'count']:.0f})"
+                    if k in by_key.index and by_key.loc[k, "count"] > 0
+                    else "–"
+                    for k in keys
+                ]
+                out.append(f"| {step} | " + " | ".join(cells) + " |")
+            out.append("")
+    return "\n".join(out)
+
+
 def document(title: str, note: str, dirs: Sequence[str], body: str) -> str:
     """The whole Markdown: the title, the note, the provenance of `dirs` (those with rows), then `body` (`tables`)."""
     runs = "\n".join(f"- {line}" for line in provenance(present(dirs)))
@@ -156,13 +183,15 @@ def main() -> None:
     p.add_argument("--arm", action="append", required=True, help="KEY=LABEL, in column order")
     p.add_argument("--pair", action="append", default=[], help="A,B: the paired difference A - B (labels)")
     p.add_argument("--tasks", required=True)
+    p.add_argument("--metric", action="append", default=[], help="a training metric to tabulate (no metric/ prefix)")
     args = p.parse_args()
     arms = {a.rsplit("=", 1)[0]: a.rsplit("=", 1)[1] for a in args.arm}
     by_label = {label: key for key, label in arms.items()}
     pairs = [tuple(by_label[x] for x in pair.split(",")) for pair in args.pair]
     tasks = args.tasks.split(",")
     rows = keyed_rows(args.dirs, tasks, list(arms))
-    print(document(args.title, args.note, args.dirs, tables(rows, arms, pairs, tasks)))
+    body = tables(rows, arms, pairs, tasks) + (metric_tables(rows, arms, args.metric) if args.metric else "")
+    print(document(args.title, args.note, args.dirs, body))
 
 
 if __name__ == "__main__":

@@ -4,6 +4,16 @@ RD-HRL-specific checks, and the cpu / smoke profiles.
 The switches are `Literal` fields, checked by the engine's one validator (harness.plugin.choice_problem)
 in every profile and after every override; `validate` holds only what that cannot say: the "suite:NAME"
 form of cluster_features and the checks that read two fields.
+
+Eq. 10's beta (`ti_alpha`): the paper gives no value (Eq. 3's beta is HIQL's AWR temperature; Eq. 10 raises a
+beta to the power d). The default is 10.0 under `ti_weighting="per-step"` (exp(10 A^TI / d): the advantage per
+step of the macro-step, chosen in reports/rdhrl-diagnosis.md); `rdhrl-paper` uses Eq. 10's beta-d form with
+beta = 1.0 (beta^d = 1 at every d, so AWR at temperature 1), because HIQL's 3 raised to d and capped at
+TI_TEMPERATURE_CAP makes exp(beta^d A^TI) close to a sign filter; None reads the task's high_alpha.
+
+Where the code's defaults and the suites' differ: the suites' settings rows (suites/*.py, family "rdhrl") set TRE
+per task (cluster_features "xy" on the generated ant mazes, "suite:task" on manipspace; n_clusters per maze,
+min_future_clusters 4 on the OGBench-protocol mazes); `rdhrl-paper` does not take those rows.
 """
 
 from __future__ import annotations
