@@ -168,6 +168,50 @@ def test_d4rl_hdf5_matches_the_ogbench_npz(tmp_path: Path, trajectories: dict[st
     np.testing.assert_array_equal(data.extras["rewards"], [0, 1, 2, 4, 5, 7, 8, 9, 10])  # last rows dropped
 
 
+def _write_d4rl_antmaze(path: Path, trajectories: dict[str, np.ndarray], terminals: np.ndarray) -> Path:
+    """A file in the layout D4RL's antmaze generator writes (scripts/generation/generate_ant_maze_datasets.py):
+    `timeouts` on each episode's last row, `terminals` as relabel_antmaze_rewards.py makes them."""
+    n = len(trajectories["observations"])
+    with h5py.File(path, "w") as f:
+        for key in ("observations", "actions"):
+            f[key] = trajectories[key]
+        f["rewards"] = terminals.astype(np.float32)
+        f["terminals"] = terminals
+        f["timeouts"] = trajectories["terminals"]
+        f["infos/goal"] = np.ones((n, 2), dtype=np.float32)
+        f["infos/qpos"] = trajectories["qpos"]
+        f["infos/qvel"] = trajectories["qvel"]
+    return path
+
+
+def test_d4rl_antmaze_terminals_do_not_end_episodes(tmp_path: Path, trajectories: dict[str, np.ndarray]) -> None:
+    """On D4RL's antmaze files `terminals` mark "near the evaluation goal", mid-episode: ends come from `timeouts`."""
+    npz = tmp_path / "data.npz"
+    np.savez_compressed(npz, **trajectories)
+    near_goal = np.zeros(len(trajectories["observations"]), dtype=bool)
+    near_goal[[1, 8]] = True  # mid-episode rows of episodes 0 and 2
+    hdf5 = _write_d4rl_antmaze(tmp_path / "antmaze.hdf5", trajectories, near_goal)
+
+    data = load_d4rl_hdf5(hdf5)
+
+    _assert_same(data, load_ogbench_npz(npz))
+    assert data.num_episodes == 3
+    assert load_d4rl_hdf5(hdf5, terminals_end_episodes=True).num_episodes == 5  # the opt-in for true terminals
+
+
+def test_d4rl_terminals_end_episodes_when_the_file_has_no_timeouts(
+    tmp_path: Path, trajectories: dict[str, np.ndarray]
+) -> None:
+    hdf5 = tmp_path / "data.hdf5"
+    with h5py.File(hdf5, "w") as f:
+        for key in ("observations", "actions", "terminals"):
+            f[key] = trajectories[key]
+    npz = tmp_path / "data.npz"
+    np.savez_compressed(npz, **trajectories)
+
+    _assert_same(load_d4rl_hdf5(hdf5), load_ogbench_npz(npz))
+
+
 def test_d4rl_xy_jumps_recover_episode_boundaries(tmp_path: Path, trajectories: dict[str, np.ndarray]) -> None:
     npz = tmp_path / "data.npz"
     np.savez_compressed(npz, **trajectories)

@@ -299,20 +299,35 @@ def _read_hdf5(path: Path) -> dict[str, np.ndarray]:
     return arrays
 
 
+def d4rl_episode_ends(rows: Mapping[str, np.ndarray], terminals_end_episodes: bool = False) -> np.ndarray:
+    """The episode-end flags of a D4RL file's rows (see `load_d4rl_hdf5`): `timeouts` where present, else
+    `terminals`; with `terminals_end_episodes`, `timeouts | terminals`."""
+    keys = ["timeouts"] if "timeouts" in rows else []
+    if terminals_end_episodes or not keys:
+        keys += [k for k in ("terminals",) if k in rows]
+    return np.logical_or.reduce([np.asarray(rows[k]).astype(bool) for k in keys])
+
+
 def load_d4rl_hdf5(
     path: PathLike,
     recompute_ends_from_xy: float | None = None,
     goal_dims: Sequence[int] | None = None,
     hint: str = "",
+    terminals_end_episodes: bool = False,
 ) -> GoalDataset:
     """Load a D4RL-style HDF5 file (`observations`, `actions`, `terminals`/`timeouts`, `rewards`, `infos/*`).
 
     Rows are (s_t, a_t); the next state is the next row of the same episode, so the last row of each
     episode, which has no successor, is dropped, unless the file stores `next_observations`, in which
-    case every row is kept. Episode ends are `timeouts | terminals`, or, if `recompute_ends_from_xy` is a
-    threshold, wherever the xy position (observation dims 0-1) jumps by more than it between consecutive
-    rows (as HIQL does for antmaze, whose terminals/timeouts are unreliable). Extras: `rewards` and every
-    `infos/...` dataset.
+    case every row is kept. Extras: `rewards` and every `infos/...` dataset.
+
+    Episode ends (`d4rl_episode_ends`): the `timeouts` flags where the file has them, else its `terminals`.
+    D4RL's antmaze generator (scripts/generation/generate_ant_maze_datasets.py) resets only at the timeout,
+    and relabel_antmaze_rewards.py rewrites `terminals` as "within 0.5 of the evaluation goal", so an
+    antmaze terminal is not an episode end. `terminals_end_episodes=True` ends episodes at `terminals` too,
+    for files whose terminals are real ends (D4RL's MuJoCo locomotion files: a fall). With
+    `recompute_ends_from_xy` (a threshold), ends are wherever the xy position (observation dims 0-1) jumps
+    by more than it between consecutive rows instead (as HIQL does for antmaze-ultra's files).
     """
     path = Path(path)
     with _about(f"D4RL dataset file {path}", hint):
@@ -331,7 +346,7 @@ def load_d4rl_hdf5(
         _check_rows(rows)
         observations = rows["observations"]
         if recompute_ends_from_xy is None:
-            ends = np.logical_or.reduce([rows[k].astype(bool) for k in end_keys])
+            ends = d4rl_episode_ends(rows, terminals_end_episodes)
         else:
             ends = episode_ends_from_jumps(observations[:, list(POSITION_DIMS)], recompute_ends_from_xy)
         extras = {k: v for k, v in rows.items() if k == "rewards" or k.startswith("infos/")}
