@@ -25,7 +25,7 @@ names (`AntMaze_Medium_Diverse_GR-v4`, `AntMaze_Medium-v4`, `AntMaze_Large_Diver
 ultra: the TAP/HIQL D4RL-format HDF5 files (names in suites/data/antmaze-ultra-layout.json) placed
 under $HARNESS_HOME/data/antmaze-ultra/; episode ends are recomputed from xy jumps (the files'
 terminals/timeouts are unreliable for GCRL). Evaluation: a gymnasium-robotics AntMaze built from the
-ultra map, 2000 steps, with D4RL's ant parameters and D4RL's start/goal sampling (below).
+ultra map, 2000 steps, with D4RL's ant parameters, D4RL's start and HIQL's goal sampling (below).
 
 Coordinate frames (ultra). D4RL places the centre of maze cell (i, j) (row i, column j) at
 (s*j - tx, s*i - ty), s = 4, where (tx, ty) = (s*j_R, s*i_R) is the reset cell R = (1, 1): the origin
@@ -42,9 +42,10 @@ Dynamics (ultra). The ultra data were collected with D4RL's ant (MuJoCo timestep
 5, i.e. 0.1 s per action; torques 30*a; contact solimp (0.8, 0.8, 0.01)), not gymnasium's (timestep
 0.01, torques 150*a). The ultra env sets those three model parameters at runtime so that the dataset's
 actions mean what they meant when they were recorded, and resets like D4RL: the ant at the start
-cell's centre with uniform(-0.1, 0.1) noise on qpos and 0.1*N(0, 1) on qvel; the goal at the goal
-cell's centre plus uniform[0, 1) plus uniform[0, 0.5) per axis (D4RL's `goal_sampler` with
-`_rowcol_to_xy(add_random_noise=True)`), drawn per episode from the episode seed.
+cell's centre with uniform(-0.1, 0.1) noise on qpos and 0.1*N(0, 1) on qvel; the goal drawn per episode
+from the episode seed as HIQL's `d4rl_ext` draws it (its `goal_sampler` with TAP's `_rowcol_to_xy`, shifted
+by -s/8: the goal cell's centre plus uniform[-1, 0) plus uniform[0, 0.5) per axis, i.e. x in [51, 52.5],
+y in [35, 36.5] in the D4RL frame; suites/d4rl_protocol.py, with the sources).
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ from harness.errors import DatasetError, HarnessError
 from harness.paths import atomic_path, data_dir
 from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
 from suites import locomaze
+from suites.d4rl_protocol import CELL_SHIFT, goal_xy
 from suites.downloads import fetch_minari, minari_location, require_network
 from suites.locomaze import ultra_layout
 from suites.settings import SettingsTable, resolve_settings
@@ -306,8 +308,9 @@ class AntMazeEvalEnv:
         qvel = ant.data.qvel.copy() + D4RL_QVEL_NOISE * rng.standard_normal(ant.model.nv)
         ant.set_state(qpos, qvel)
         d4rl_map = ultra_d4rl_map()
-        goal = d4rl_cell_xy(d4rl_map, _find_cell(d4rl_map, "g"))
-        goal = goal + rng.uniform(0.0, 0.25 * SCALING, 2) + rng.uniform(0.0, 0.5, 2) * 0.25 * SCALING
+        # HIQL's d4rl_ext goal_sampler with TAP's shifted `_rowcol_to_xy` (suites/d4rl_protocol.py): x in [51, 52.5],
+        # y in [35, 36.5] in the D4RL frame, as the paper's baselines were evaluated
+        goal = goal_xy(d4rl_cell_xy(d4rl_map, _find_cell(d4rl_map, "g")), CELL_SHIFT["ultra"], rng)
         self.unwrapped.goal = d4rl_to_env_xy(goal, d4rl_map)
         self.unwrapped.update_target_site_pos()
         return self.unwrapped._get_obs(ant._get_obs())
