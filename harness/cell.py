@@ -17,6 +17,7 @@ import numpy as np
 
 from harness.data.dataset import GoalDataset
 from harness.data.samplers import device_tables
+from harness.errors import HarnessError
 from harness.evaluate import Evaluator
 from harness.plugin import Algorithm, Prepared, Spec
 from harness.registry import get_algorithm, get_suite
@@ -42,6 +43,11 @@ class Budget:
     eval_episodes: int
     chunk: int = 1000
 
+    def __post_init__(self) -> None:
+        problem = budget_problem(self.train_steps, self.eval_every, self.eval_episodes)
+        if problem:
+            raise HarnessError(problem)
+
     def eval_steps(self) -> list[int]:
         steps = list(range(self.eval_every, self.train_steps + 1, self.eval_every))
         return steps if steps and steps[-1] == self.train_steps else [*steps, self.train_steps]
@@ -50,15 +56,27 @@ class Budget:
         return math.gcd(self.chunk, *self.eval_steps())
 
 
+def budget_problem(train_steps: int | None, eval_every: int | None, eval_episodes: int | None) -> str | None:
+    """What is wrong with a budget (`--steps`, `--eval-every`, `--eval-episodes`; None: the profile's), or None:
+    a number that cannot mean anything (no training step to evaluate, no episode to score)."""
+    if train_steps is not None and train_steps < 1:
+        return f"--steps {train_steps}: training takes at least 1 step (a cell is scored at its evaluations)"
+    if eval_every is not None and eval_every < 1:
+        return f"--eval-every {eval_every}: evaluations are at least 1 training step apart"
+    if eval_episodes is not None and eval_episodes < 1:
+        return f"--eval-episodes {eval_episodes}: a score needs at least 1 episode per evaluation task"
+    return None
+
+
 def budget_for(
     cell: Cell, train_steps: int | None = None, eval_every: int | None = None, eval_episodes: int | None = None
 ) -> Budget:
     profile = get_suite(cell.suite).profiles[cell.profile]
     steps, every = profile.steps_for(cell.task)
     return Budget(
-        train_steps=train_steps or steps,
-        eval_every=eval_every or every,
-        eval_episodes=eval_episodes or profile.eval_episodes,
+        train_steps=steps if train_steps is None else train_steps,
+        eval_every=every if eval_every is None else eval_every,
+        eval_episodes=profile.eval_episodes if eval_episodes is None else eval_episodes,
     )
 
 

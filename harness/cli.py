@@ -11,11 +11,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from harness.errors import HarnessError
+from harness.paths import check_dir, check_home
 
 if TYPE_CHECKING:
     from harness.report import ReportOptions
     from harness.results import Cell
     from harness.suite import Suite
+
+
+# The commands that never read or write $HARNESS_HOME (the others check it can be written before any work).
+HOMELESS = ("list", "report")
 
 
 def _csv(text: str) -> list[str]:
@@ -175,6 +180,7 @@ def parse_seed_list(text: str) -> list[int]:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from harness.cell import budget_problem
     from harness.grid import GridOptions, expand_cells, resolve_configs, run_grid, validate
 
     if args.seed_list:
@@ -185,6 +191,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise HarnessError("no seeds to run: --seeds must be at least 1 (or give --seed-list)")
     if args.memory < 0:
         raise HarnessError(f"--memory {args.memory:g}: the memory a cell reserves is 0 GiB or more")
+    problem = budget_problem(args.steps, args.eval_every, args.eval_episodes)
+    if problem:
+        raise HarnessError(problem)
     algos = _csv(args.algos)
     tasks = validate(args.suite, _csv(args.tasks) if args.tasks else None, algos, args.profile)
     if not args.tasks:
@@ -200,6 +209,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(dry_run_lines(cells, configs, args))
         return 0
     out = Path(args.out or f"runs/{args.suite}-{time.strftime('%Y%m%d-%H%M%S')}")
+    check_dir(out, "--out", "give --out a directory: a new one, or a run dir to resume")
     opts = GridOptions(
         out=out,
         address=args.address,
@@ -240,6 +250,9 @@ def report_options(args: argparse.Namespace) -> ReportOptions:
 
 def cmd_report(args: argparse.Namespace) -> int:
     from harness.report import render_report
+
+    if args.plots:
+        check_dir(Path(args.plots), "--plots", "give --plots a directory you can write")
 
     text = render_report(args.dirs, report_options(args))
     if args.output:
@@ -395,6 +408,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if args.command not in HOMELESS:
+            check_home()
         return args.func(args)
     except HarnessError as exc:
         print(f"harness: error: {exc}", file=sys.stderr)

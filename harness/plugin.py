@@ -29,7 +29,9 @@ The engine owns jit, lax.scan, vmap over seeds, checkpoints and NaN detection, a
   of `jax.jit` and a key of the compiled-program cache (harness.train), overrides apply through
   `dataclasses.replace`, and `dataclasses.asdict` records it in the manifest and the prepare cache key.
   A switch is a `Literal[...]`-typed field: its value is checked against the Literal's values (`choice_problem`)
-  in every profile when the `Algorithm` is constructed and after every override (`--set`, per-task settings).
+  in every profile when the `Algorithm` is constructed and after every override (`--set`, per-task settings),
+  and so is a numeric field whose name says what it is (`RANGES`: `lr`, `batch_size`, `discount`, `expectile`,
+  `tau`, or a name ending in `_` and one of them, e.g. `te_expectile`) against the values that mean anything.
   A field added to a config class defaults to what the code did before it: a run dir's cells that started
   without it then resume with it at that default (harness.grid.check_resumable), as they started.
 - `sample` is always traced by JAX, also for `jax=False` plugins (harness.train jits it with the config
@@ -53,6 +55,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import math
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -242,7 +245,7 @@ def _config_problem(configs: Mapping[str, Any]) -> str | None:
             hash(config)
         except TypeError as exc:
             return f"{what} must be hashable (tuples, not lists): {exc}"
-        problem = choice_problem(config)
+        problem = value_problem(config)
         if problem:
             return f"{what}: {problem}"
     missing = [p for p in REQUIRED_PROFILES if p not in configs]
@@ -289,6 +292,49 @@ def choice_problem(config: Any) -> str | None:
     return None
 
 
+# Numeric config fields known by their name (the name itself, or its last `_` part: `te_expectile`), and the
+# values that mean anything: (low, low allowed, high, high allowed); a None value (a default) is not checked.
+RANGES: dict[str, tuple[float, bool, float, bool]] = {
+    "lr": (0.0, False, math.inf, False),
+    "batch_size": (1, True, math.inf, False),
+    "discount": (0.0, False, 1.0, True),
+    "expectile": (0.0, False, 1.0, False),
+    "tau": (0.0, False, 1.0, True),
+}
+
+
+def range_of(name: str) -> tuple[float, bool, float, bool] | None:
+    """The `RANGES` entry a config field's name selects: its whole name, or its ending after an underscore."""
+    return next((bounds for key, bounds in RANGES.items() if name == key or name.endswith(f"_{key}")), None)
+
+
+def interval_text(bounds: tuple[float, bool, float, bool]) -> str:
+    """`(0, 1]`-style text of a `RANGES` entry; `> 0` / `>= 1` where it has no upper bound."""
+    low, low_in, high, high_in = bounds
+    if high == math.inf:
+        return f"{'>=' if low_in else '>'} {low:g}"
+    return f"in {'[' if low_in else '('}{low:g}, {high:g}{']' if high_in else ')'}"
+
+
+def range_problem(config: Any) -> str | None:
+    """What is wrong with a config dataclass's numeric fields of known meaning (`RANGES`: learning rates, batch
+    sizes, discounts, expectiles, tau), or None: the first whose value cannot mean anything, with its range."""
+    for f in dataclasses.fields(config):
+        bounds, value = range_of(f.name), getattr(config, f.name)
+        if bounds is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        low, low_in, high, high_in = bounds
+        if not ((value >= low if low_in else value > low) and (value <= high if high_in else value < high)):
+            return f"{f.name} must be {interval_text(bounds)}; got {value!r}"
+    return None
+
+
+def value_problem(config: Any) -> str | None:
+    """A config's first invalid value (a switch outside its choices, `choice_problem`; a number outside its
+    range, `range_problem`), or None."""
+    return choice_problem(config) or range_problem(config)
+
+
 def _coerce(value: Any, annotation: Any, name: str) -> Any:
     """Turn a command-line string into the type of the config field."""
     if not isinstance(value, str):
@@ -315,8 +361,8 @@ def _coerce(value: Any, annotation: Any, name: str) -> Any:
 
 
 def apply_overrides(config: Any, overrides: Mapping[str, Any], owner: str) -> Any:
-    """dataclasses.replace with validation and string coercion; unknown keys and values outside a Literal
-    field's choices (choice_problem) are one-line errors."""
+    """dataclasses.replace with validation and string coercion; unknown keys, values outside a Literal
+    field's choices and numbers outside their range (value_problem) are one-line errors."""
     fields = {f.name: f for f in dataclasses.fields(config)}
     hints = typing.get_type_hints(type(config))
     changes = {}
@@ -325,7 +371,7 @@ def apply_overrides(config: Any, overrides: Mapping[str, Any], owner: str) -> An
             raise HarnessError(f"{owner} has no config field {key!r}; valid: {', '.join(sorted(fields))}")
         changes[key] = _coerce(value, hints[key], key)
     config = dataclasses.replace(config, **changes)
-    problem = choice_problem(config)
+    problem = value_problem(config)
     if problem:
         raise HarnessError(f"{owner}: {problem}")
     return config
