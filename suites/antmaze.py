@@ -9,6 +9,11 @@ present, else the generated ones (`default_tasks`), and says which in its first 
 
 D4RL: antmaze-{medium,large}-{diverse,play} (Minari) and antmaze-ultra-{diverse,play} (D4RL HDF5).
 
+D4RL's protocol, generated here: antmaze-{medium,large,ultra}-{diverse,play}-gen (suites/d4rl_protocol.py), D4RL's
+generator with the shipped ant expert in OGBench's ant env (D4RL's physics) on D4RL's maps, written as D4RL HDF5
+files and read back by `load_d4rl_hdf5`; evaluated as HIQL evaluates the D4RL tasks. The `-gen` name is what keeps
+their rows apart from rows on D4RL's files, in every table and manifest.
+
 Observations (and goals) are 29-dim, as in the RD-HRL paper and HIQL: the ant's xy followed by the
 27-dim proprioceptive observation (z, orientation quaternion, 8 joint angles, 14 velocities). The goal
 fed to the agent is a copy of an observation with the goal xy written into dims 0:2 (HIQL writes it
@@ -64,7 +69,7 @@ from harness.errors import DatasetError, HarnessError
 from harness.paths import atomic_path, data_dir
 from harness.suite import EvalTask, Profile, default_score, paper_scale_profiles
 from suites import locomaze
-from suites.d4rl_protocol import CELL_SHIFT, goal_xy
+from suites.d4rl_protocol import CELL_SHIFT, D4RLProtocolEvalEnv, GeneratedD4RL, goal_xy
 from suites.downloads import fetch_minari, minari_location, require_network
 from suites.locomaze import ultra_layout
 from suites.settings import SettingsTable, resolve_settings
@@ -73,6 +78,7 @@ D4RL_MAZES = ("medium", "large", "ultra")  # the D4RL files' mazes, not the gene
 D4RL_KINDS = ("diverse", "play")
 D4RL_TASKS = tuple(f"antmaze-{m}-{k}" for m in D4RL_MAZES for k in D4RL_KINDS)
 GENERATED = locomaze.GeneratedMazes(loco="ant", prefix="antmaze", directory="antmaze", goal_dims=None)
+D4RL_GEN = GeneratedD4RL()  # antmaze-{medium,large,ultra}-{diverse,play}-gen: D4RL's protocol, made here
 # Per-(task, family) settings (suites/settings.py), applied in order.
 # D4RL antmaze-ultra: HIQL's published H = 50 for the whole hierarchical family (RD-HRL's Table 4:
 # "other hyperparameters consistent with HIQL", so its pi^h uses HIQL's H), and GC-IQL's ultra
@@ -130,8 +136,8 @@ D4RL_QVEL_NOISE = 0.1  # 0.1 * N(0, 1) on every qvel entry at reset
 
 
 def all_tasks() -> tuple[str, ...]:
-    """The D4RL tasks, then the generated ones (of every maze declared in suites/locomaze.py)."""
-    return D4RL_TASKS + GENERATED.tasks
+    """The D4RL tasks, the OGBench-protocol ones (every maze of suites/locomaze.py), the D4RL-protocol ones."""
+    return D4RL_TASKS + GENERATED.tasks + D4RL_GEN.tasks
 
 
 def parse_task(task: str) -> tuple[str, str]:
@@ -368,7 +374,8 @@ class AntMazeSuite:
     name: str = "antmaze"
     description: str = (
         "ant in mazes: OGBench-protocol navigate/stitch data generated here (medium/large/giant/"
-        "ultra), and the paper's D4RL files (Minari medium/large, ultra HDF5) where placed"
+        "ultra), the paper's D4RL files (Minari medium/large, ultra HDF5) where placed, and *-gen: "
+        "D4RL-protocol diverse/play data generated here (not D4RL's files)"
     )
     experts: tuple[str, ...] = ("ant",)
 
@@ -421,10 +428,11 @@ class AntMazeSuite:
         return f"run `harness data fetch {task}` where there is network"
 
     def dataset(self, task: str, profile: str) -> GoalDataset:
-        if GENERATED.owns(task):
+        if GENERATED.owns(task) or D4RL_GEN.owns(task):
             from suites.ant_expert import ant_expert_path
 
-            return with_expert_digest(GENERATED.generate(task, profile), ant_expert_path())
+            family = GENERATED if GENERATED.owns(task) else D4RL_GEN
+            return with_expert_digest(family.generate(task, profile), ant_expert_path())
         maze, kind = parse_task(task)
         meta = {
             "suite": self.name,
@@ -464,7 +472,7 @@ class AntMazeSuite:
         )
 
     def fetch(self, task: str) -> Path:
-        if GENERATED.owns(task):
+        if GENERATED.owns(task) or D4RL_GEN.owns(task):
             raise HarnessError(f"{task} is generated here, not downloaded; run `harness data generate {task}`")
         maze, kind = parse_task(task)
         if maze != "ultra":
@@ -475,17 +483,24 @@ class AntMazeSuite:
     def eval_tasks(self, task: str) -> tuple[EvalTask, ...]:
         if GENERATED.owns(task):
             return GENERATED.eval_tasks(task)
+        if D4RL_GEN.owns(task):
+            return D4RL_GEN.eval_tasks(task)
         parse_task(task)
         return (EvalTask("d4rl-goal"),)
 
-    def make_env(self, task: str) -> AntMazeEvalEnv | locomaze.LocoMazeEvalEnv:
-        return GENERATED.make_env(task) if GENERATED.owns(task) else AntMazeEvalEnv(task)
+    def make_env(self, task: str) -> AntMazeEvalEnv | locomaze.LocoMazeEvalEnv | D4RLProtocolEvalEnv:
+        if GENERATED.owns(task):
+            return GENERATED.make_env(task)
+        return D4RL_GEN.make_env(task) if D4RL_GEN.owns(task) else AntMazeEvalEnv(task)
 
     def score(self, progress: np.ndarray) -> float:
         return default_score(progress)
 
     def algo_overrides(self, task: str, algo: str) -> dict[str, Any]:
-        """The rows of ALGO_SETTINGS, then of a generated task's maze, that match `task` and `algo`'s family."""
+        """The rows of ALGO_SETTINGS, then of a generated task's maze, that match `task` and `algo`'s family; a
+        D4RL-protocol task (`-gen`) takes the rows of the D4RL task it stands for."""
+        if D4RL_GEN.owns(task):
+            return resolve_settings(ALGO_SETTINGS, D4RL_GEN.d4rl_task(task), algo)
         if not GENERATED.owns(task):
             parse_task(task)
         return resolve_settings((*ALGO_SETTINGS, *GENERATED.settings()), task, algo)
