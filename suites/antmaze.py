@@ -26,6 +26,13 @@ collected in gymnasium-robotics (so their xy are in its frame), evaluated on the
 names (`AntMaze_Medium_Diverse_GR-v4`, `AntMaze_Medium-v4`, `AntMaze_Large_Diverse_GR-v4`,
 `AntMaze_Large-v4`) with Minari's evaluation maze map: D4RL's fixed start cell (1, 1) and goal cell
 (6, 6) (medium) / (7, 9) (large), continuing_task=True, reset_target=False, 1000 steps.
+A user of these Minari files should know that they are not D4RL's data: Minari regenerated them (v1) with
+gymnasium-robotics' ant (other physics: timestep 0.01, torques 150*a, not D4RL's 0.02 and 30*a, see
+"Dynamics" below), and the names mean the reverse of D4RL's: the `-diverse` data come from the
+`*_Diverse_GR` maps, whose 'c' cells (D4RL's R and G cells: medium (1, 1), (2, 6), (5, 1), (6, 5)) are the
+only starts and goals, while the `-play` data come from the plain maps, where any free cell is a start and
+a goal; D4RL's play data had hand-picked goals and its diverse data random ones (suites/d4rl_protocol.py).
+The `-gen` tasks follow D4RL's meaning.
 
 ultra: the TAP/HIQL D4RL-format HDF5 files (names in suites/data/antmaze-ultra-layout.json) placed
 under $HARNESS_HOME/data/antmaze-ultra/; episode ends are recomputed from xy jumps (the files'
