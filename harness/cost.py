@@ -17,7 +17,6 @@ each committed cell's own cost. A running grid replaces them with its own rows' 
 
 from __future__ import annotations
 
-import json
 import math
 import statistics
 from collections.abc import Iterable, Mapping, Sequence
@@ -25,6 +24,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
+
+from harness.paths import object_problem, read_json
 
 if TYPE_CHECKING:
     from harness.cell import Budget
@@ -126,8 +127,13 @@ class Rates:
         return {"update_s": self.update_s, "round_s": self.round_s, "setup_s": self.setup_s, "meta": self.meta}
 
 
+RATE_KEYS = ("update_s", "round_s", "setup_s", "meta")
+
+
 def load_rates(path: Path = RATES_PATH) -> Rates:
-    payload = json.loads(path.read_text())
+    """The cost model's rates in `path` (the shipped `cost_rates.json`); a damaged file is one line."""
+    fix = "restore it (`git checkout harness/cost_rates.json`, or reinstall the harness)"
+    payload = read_json(path, "cost rates", fix, lambda p: object_problem(p, RATE_KEYS))
     return Rates(payload["update_s"], payload["round_s"], payload["setup_s"], source=path.name, meta=payload["meta"])
 
 
@@ -166,7 +172,7 @@ def fit_rates(measured: Iterable[Measurement], source: str = "") -> Rates:
 
 def run_measurements(root: Path) -> list[Measurement]:
     """Each cell's latest row in run dir `root`, with its budget and config from the run's manifests."""
-    from harness.results import manifest_records
+    from harness.results import manifest_records, read_row
 
     cells: dict[str, Any] = {}
     for record in manifest_records(root):
@@ -177,7 +183,7 @@ def run_measurements(root: Path) -> list[Measurement]:
         entry = cells.get(cell_dir.name)
         if not rows or entry is None or "budget" not in entry:
             continue
-        row = json.loads(rows[-1].read_text())
+        row = read_row(rows[-1])
         if "time/train_s" not in row:
             continue
         config = SimpleNamespace(**entry.get("config", {}))  # a manifest's config read as attributes

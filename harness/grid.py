@@ -417,6 +417,7 @@ def run_grid(cells: Sequence[Cell], configs: Mapping[str, Any], opts: GridOption
     The hold comes first: a second driver is refused before it starts anything."""
     store = ResultsStore(opts.out)
     with hold_run_dir(store.root, " ".join(["harness", *argv]), opts.take_over):
+        store.check_files(cells)  # a damaged file it builds on: one line, before anything runs
         todo = [c for c in cells if not store.is_done(c)]
         with local_ray(opts, needed=bool(todo)):
             return _drive(cells, configs, todo, store, opts, argv)

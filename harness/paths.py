@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from harness.errors import HarnessError
 
@@ -50,6 +52,41 @@ def check_dir(path: Path, what: str, fix: str) -> Path:
 def check_home() -> Path:
     """$HARNESS_HOME (`harness_home`), once it can be written (`check_dir`)."""
     return check_dir(harness_home(), "HARNESS_HOME", "set HARNESS_HOME to a directory you can write")
+
+
+def damaged(path: Path, what: str, why: str, fix: str) -> HarnessError:
+    """The one line for a file the harness reads that is missing, cut short, unreadable or of the wrong shape:
+    the file, what is wrong with it, and what to do."""
+    return HarnessError(f"{what} {path} is damaged ({why}); {fix}")
+
+
+def reading_problem(exc: BaseException) -> str:
+    """An exception raised while reading a file, as the `why` of `damaged`: its type and first line."""
+    first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    return f"{type(exc).__name__}: {first}" if first else type(exc).__name__
+
+
+def object_problem(payload: Any, keys: Sequence[str]) -> str | None:
+    """What keeps `payload` from being a JSON object with every one of `keys`, or None."""
+    if not isinstance(payload, dict):
+        return f"a JSON {type(payload).__name__}, not an object"
+    missing = [k for k in keys if k not in payload]
+    return f"no {missing[0]!r}" if missing else None
+
+
+def read_json(path: Path, what: str, fix: str, shape: Callable[[Any], str | None] | None = None) -> Any:
+    """The JSON in `path`, once `shape` (what is wrong with it, or None) accepts it; a missing, cut-short or
+    ill-shaped file is one `damaged` line naming it, with `fix` (what to do)."""
+    try:
+        payload = json.loads(Path(path).read_text())
+    except FileNotFoundError as exc:
+        raise damaged(path, what, "missing", fix) from exc
+    except (OSError, ValueError) as exc:  # ValueError: not JSON, or not text (UnicodeDecodeError)
+        raise damaged(path, what, reading_problem(exc), fix) from exc
+    problem = shape(payload) if shape else None
+    if problem:
+        raise damaged(path, what, problem, fix)
+    return payload
 
 
 @contextmanager

@@ -3,7 +3,6 @@ remaining time by the cost model (`harness.cost.Plan.remaining_s`, at rates upda
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from collections.abc import Sequence
@@ -13,7 +12,7 @@ from rich.live import Live
 from rich.table import Table
 
 from harness.cost import Plan, hours
-from harness.results import Cell, ResultsStore
+from harness.results import Cell, ResultsStore, read_marker, read_row
 
 REESTIMATE_S = 30.0  # the remaining time is re-estimated (reading the run's rows) at most this often
 
@@ -35,7 +34,7 @@ class GridProgress:
         steps = sorted(self.store.written_steps(cell))
         if not steps:
             return 0, None
-        row = json.loads(self.store.row_path(cell, steps[-1]).read_text())
+        row = read_row(self.store.row_path(cell, steps[-1]))
         return steps[-1], row["score"]
 
     def _counts(self, running: Sequence[Cell]) -> dict[str, int]:
@@ -78,6 +77,11 @@ class GridProgress:
         self.refresh([])
         if self.live is not None:
             self.live.stop()
+        for c in self.cells:  # each failure's reason, in one line (its traceback is in logs/<cell_id>.log)
+            failed = self.store.root / "failed" / f"{c.cell_id}.json"
+            if failed.exists() and not self.store.is_done(c):
+                reason = read_marker(failed).get("reason", "no reason recorded")
+                self.console.print(f"failed {c.cell_id}: {reason}", soft_wrap=True, markup=False, highlight=False)
         counts = self._counts([])
         self.console.print(
             f"grid: {counts['done']}/{len(self.cells)} cells done, {counts['failed']} failed; "

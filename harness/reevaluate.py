@@ -10,7 +10,6 @@ their own, whose manifest names the source cell of each."""
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -21,7 +20,7 @@ from harness.errors import HarnessError
 from harness.evaluate import Evaluator
 from harness.grid import manifest, split_set
 from harness.registry import get_algorithm, get_suite
-from harness.results import Cell, ResultsStore, Row, cell_of, recorded_cells
+from harness.results import Cell, ResultsStore, Row, cell_of, read_row, recorded_cells
 from harness.train import load_checkpoint, make_policy
 
 
@@ -60,7 +59,7 @@ def variant_cell(cell: Cell, fields: dict[str, str]) -> Cell:
 
 def source_rows(store: ResultsStore, cell: Cell) -> dict[int, dict[str, Any]]:
     """The source cell's rows by step."""
-    return {s: json.loads(store.row_path(cell, s).read_text()) for s in sorted(store.written_steps(cell))}
+    return {s: read_row(store.row_path(cell, s)) for s in sorted(store.written_steps(cell))}
 
 
 def checkpoint_of(store: ResultsStore, cell: Cell, step: int) -> Any:

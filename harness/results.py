@@ -30,9 +30,47 @@ from typing import Any
 import pandas as pd
 
 from harness.errors import HarnessError
-from harness.paths import atomic_path
+from harness.paths import atomic_path, damaged, object_problem, read_json, reading_problem
 
 ROW_COLUMNS = ("cell_id", "suite", "task", "algo", "overrides", "seed", "profile", "step", "score", "final")
+ROW_KEYS = ("cell_id", "task", "algo", "seed", "step", "score")  # what every reader of a row reads
+
+
+def row_problem(row: Any) -> str | None:
+    """What keeps `row` from being an evaluation row (`Row.to_json`): not an object, a key missing, a score or
+    step that is not a number; or None."""
+    problem = object_problem(row, ROW_KEYS)
+    if problem:
+        return problem
+    if isinstance(row["score"], bool) or not isinstance(row["score"], (int, float)):
+        return f"its score is {row['score']!r}, not a number"
+    return None if isinstance(row["step"], int) else f"its step is {row['step']!r}, not an integer"
+
+
+def cell_fix(root: Path, cell_id: str, what: str) -> str:
+    """What to do about a damaged file of a finished or started cell whose rows cannot be made again alone:
+    train the cell again from the start (its files removed), or set the run dir aside."""
+    files = f"rows/{cell_id}/, checkpoints/{cell_id}/, checkpoints/{cell_id}.pkl and done/{cell_id}.json"
+    return f"remove {files} from {root} and re-run the same command to {what}, or move the run dir aside"
+
+
+MARKER_FIXES = {  # what to do about a damaged done/failed marker, by its folder
+    "done": "remove it and re-run the same command: the cell resumes from its checkpoints, its rows kept",
+    "failed": "remove it and re-run the same command to retry that cell",
+}
+
+
+def read_marker(path: Path) -> dict[str, Any]:
+    """A done or failed marker (DIR/done/<cell_id>.json, DIR/failed/...), checked: an object with its `cell`."""
+    fix = MARKER_FIXES[Path(path).parent.name]
+    return read_json(path, f"{Path(path).parent.name} marker", fix, lambda p: object_problem(p, ["cell"]))
+
+
+def read_row(path: Path) -> dict[str, Any]:
+    """The row at `path` (rows/<cell_id>/<step>.json), checked (`row_problem`); a damaged one is one line."""
+    path = Path(path)
+    fix = cell_fix(path.parent.parent.parent, path.parent.name, "train that cell again")
+    return read_json(path, "row", fix, row_problem)
 
 
 @dataclass(frozen=True)
@@ -111,13 +149,26 @@ class ResultsStore:
 
     def row_times(self, cell: Cell, step: int) -> tuple[dict[str, float], float]:
         """The seconds per phase (`Row.timing`) and the wall seconds of a cell's row at `step`."""
-        row = json.loads(self.row_path(cell, step).read_text())
+        row = read_row(self.row_path(cell, step))
         phases = {k.removeprefix("time/").removesuffix("_s"): v for k, v in row.items() if k.startswith("time/")}
         return phases, row.get("wall_time_s", 0.0)
 
     def written_steps(self, cell: Cell) -> set[int]:
         d = self.root / "rows" / cell.cell_id
         return {int(p.stem) for p in d.glob("*.json")} if d.exists() else set()
+
+    def check_files(self, cells: Sequence[Cell]) -> None:
+        """Read every file of the run dir a re-run of `cells` builds on: the manifest records, and each cell's
+        rows and done and failed markers; the first damaged one is one HarnessError line naming it (a re-run
+        never writes beside a damaged file, nor silently past one)."""
+        manifest_records(self.root)
+        for cell in cells:
+            for step in sorted(self.written_steps(cell)):
+                read_row(self.row_path(cell, step))
+            for marker in MARKER_FIXES:
+                path = self.root / marker / f"{cell.cell_id}.json"
+                if path.exists():
+                    read_marker(path)
 
     def mark_done(self, cell: Cell, info: dict[str, Any]) -> None:
         _write_json(self.root / "done" / f"{cell.cell_id}.json", {"cell": asdict(cell), **info})
@@ -160,8 +211,34 @@ class ResultsStore:
 def manifest_records(root: Path) -> list[dict[str, Any]]:
     """A run dir's manifest records, oldest first: manifest.json, then each resume's (manifest-resumes.jsonl)."""
     path, resumes = Path(root) / "manifest.json", Path(root) / "manifest-resumes.jsonl"
-    records = [json.loads(path.read_text())] if path.exists() else []
-    return records + ([json.loads(line) for line in resumes.read_text().splitlines()] if resumes.exists() else [])
+    fix = "restore it from a copy, or move the run dir aside and re-run the same command with a new --out"
+    records = [read_json(path, "manifest", fix, record_problem)] if path.exists() else []
+    lines = resumes.read_text().splitlines() if resumes.exists() else []
+    for number, line in enumerate(lines, start=1):
+        try:
+            record = json.loads(line)
+        except ValueError as exc:
+            raise damaged(resumes, f"line {number} of", reading_problem(exc), RESUME_FIX) from exc
+        problem = record_problem(record)
+        if problem:
+            raise damaged(resumes, f"line {number} of", problem, RESUME_FIX)
+        records.append(record)
+    return records
+
+
+RESUME_FIX = "remove that line (one resume's record; the run's first is manifest.json) and re-run the same command"
+
+
+def record_problem(record: Any) -> str | None:
+    """What keeps a manifest record from being one (`harness.grid.manifest`): an object whose `cells` is an object
+    of objects, each with its `cell`; or None."""
+    problem = object_problem(record, ["cells"])
+    if problem:
+        return problem
+    if not isinstance(record["cells"], dict):
+        return "its cells are not an object"
+    bad = next((k for k, e in record["cells"].items() if object_problem(e, ["cell"])), None)
+    return None if bad is None else f"its entry of cell {bad}: {object_problem(record['cells'][bad], ['cell'])}"
 
 
 def recorded_cells(root: Path) -> dict[str, dict[str, Any]]:
@@ -199,7 +276,7 @@ def data_hashes(records: Sequence[dict[str, Any]]) -> dict[str, set[str]]:
 
 def _read_rows(root: Path) -> Iterable[dict[str, Any]]:
     for path in sorted((root / "rows").glob("*/*.json")):
-        row = json.loads(path.read_text())
+        row = read_row(path)
         row["run_dir"] = str(root)
         yield row
 
@@ -289,7 +366,7 @@ def load_failures(dirs: Iterable[Path | str | RunSource]) -> pd.DataFrame:
     rows = []
     for source in map(run_source, dirs):
         for path in sorted((source.path / "failed").glob("*.json")):
-            payload = json.loads(path.read_text())
+            payload = read_marker(path)
             cell = payload.pop("cell")
             if source.algos is None or cell.get("algo") in source.algos:
                 rows.append({**cell, **payload, "cell_id": path.stem, "run_dir": str(source.path)})

@@ -19,7 +19,7 @@ import numpy as np
 
 from harness.data.samplers import Tables, numpy_batch
 from harness.errors import HarnessError
-from harness.paths import atomic_path
+from harness.paths import atomic_path, damaged, reading_problem
 from harness.plugin import Algorithm, Spec, check_sample, check_state
 
 _COMPILED: dict[tuple, Callable[..., Any]] = {}
@@ -183,12 +183,26 @@ def save_checkpoint(path: Path, state: Any, key: jax.Array, step: int) -> None:
         tmp.write_bytes(payload)
 
 
+def checkpoint_fix(path: Path) -> str:
+    """What to do about a damaged checkpoint (checkpoints/<cell_id>/step-S.pkl or checkpoints/<cell_id>.pkl)."""
+    cell_id = path.parent.name if path.parent.name != "checkpoints" else path.stem
+    return (
+        f"remove it (and done/{cell_id}.json if the cell finished) and re-run the same command: "
+        "the cell resumes from its checkpoint before it, its rows kept"
+    )
+
+
 def load_checkpoint(path: Path) -> tuple[Any, jax.Array, int] | None:
+    """(state, key, step) of the checkpoint at `path` (`save_checkpoint`), None where there is none; a damaged
+    one (cut short, not a pickle, not a checkpoint) is one line naming it."""
     path = Path(path)
     if not path.exists():
         return None
-    payload = pickle.loads(path.read_bytes())
-    return payload["state"], jnp.asarray(payload["key"]), int(payload["step"])
+    try:
+        payload = pickle.loads(path.read_bytes())
+        return payload["state"], jnp.asarray(payload["key"]), int(payload["step"])
+    except Exception as exc:  # unpickling runs arbitrary constructors: any error means the file is not one
+        raise damaged(path, "checkpoint", reading_problem(exc), checkpoint_fix(path)) from exc
 
 
 _JITTED_ACT: dict[tuple[str, bool], tuple[Callable[..., Any], Callable[..., Any]]] = {}

@@ -12,8 +12,8 @@ tanh of the mean, OGBench's `temperature=0`), as OGBench's data generator does.
 
 from __future__ import annotations
 
-import json
 import os
+import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 from importlib.resources import files
@@ -28,6 +28,7 @@ from flax.traverse_util import unflatten_dict
 
 from harness.errors import HarnessError
 from harness.nn import MLP, default_init
+from harness.paths import damaged, object_problem, read_json, reading_problem
 
 ACTION_DIM = 8
 
@@ -89,9 +90,16 @@ def load_expert(path: Path | None = None) -> tuple[dict[str, Any], dict[str, Any
         raise HarnessError(
             f"no ant expert at {path}; run `harness data expert ant` to train one (its cost: reports/antmaze-expert.md)"
         )
-    with np.load(path) as z:
-        params = unflatten_dict({k: jnp.asarray(z[k]) for k in z.files}, sep="/")
-    card = json.loads(path.with_suffix(".json").read_text()) if path.with_suffix(".json").is_file() else {}
+    fix = "restore the shipped one (`git checkout suites/data/ant_expert.*`) or retrain it: `harness data expert ant`"
+    try:
+        with np.load(path) as z:
+            params = unflatten_dict({k: jnp.asarray(z[k]) for k in z.files}, sep="/")
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise damaged(path, "ant expert", reading_problem(exc), fix) from exc
+    if not params:
+        raise damaged(path, "ant expert", "no arrays", fix)
+    card_path = path.with_suffix(".json")
+    card = read_json(card_path, "ant expert card", fix, lambda c: object_problem(c, [])) if card_path.is_file() else {}
     return params, card
 
 
