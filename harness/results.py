@@ -159,16 +159,18 @@ class ResultsStore:
 
     def check_files(self, cells: Sequence[Cell]) -> None:
         """Read every file of the run dir a re-run of `cells` builds on: the manifest records, and each cell's
-        rows and done and failed markers; the first damaged one is one HarnessError line naming it (a re-run
-        never writes beside a damaged file, nor silently past one)."""
+        rows and done and failed markers (a finished cell's last row, the done marker's step, must be there); the
+        first damaged one is one HarnessError line naming it (a re-run never writes beside a damaged file, nor
+        silently past one)."""
         manifest_records(self.root)
         for cell in cells:
             for step in sorted(self.written_steps(cell)):
                 read_row(self.row_path(cell, step))
             for marker in MARKER_FIXES:
                 path = self.root / marker / f"{cell.cell_id}.json"
-                if path.exists():
-                    read_marker(path)
+                last = read_marker(path).get("step") if path.exists() else None
+                if marker == "done" and isinstance(last, int) and not self.row_path(cell, last).exists():
+                    read_row(self.row_path(cell, last))  # the finished cell's last row is gone: one line naming it
 
     def mark_done(self, cell: Cell, info: dict[str, Any]) -> None:
         _write_json(self.root / "done" / f"{cell.cell_id}.json", {"cell": asdict(cell), **info})

@@ -9,7 +9,7 @@ import pytest
 
 # Fixtures that train a grid (or make data) once: every test that uses one runs in the same xdist worker
 # (`--dist loadgroup`), so the fixture is built once per session, not once per worker.
-SHARED_WORK = ("plugin_beside_hiql_and_rdhrl", "smoke_run", "killed_grid", "alone_and_grouped", "smoke")
+SHARED_WORK = ("plugin_beside_hiql_and_rdhrl", "smoke_run", "killed_grid", "alone_and_grouped", "smoke", "finished_run")
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
