@@ -33,7 +33,7 @@ from harness.errors import HarnessError
 from harness.paths import atomic_path, damaged, object_problem, read_json, reading_problem
 
 ROW_COLUMNS = ("cell_id", "suite", "task", "algo", "overrides", "seed", "profile", "step", "score", "final")
-ROW_KEYS = ("cell_id", "task", "algo", "seed", "step", "score")  # what every reader of a row reads
+ROW_KEYS = ("task", "algo", "step", "score")  # what every reader of a row reads
 
 
 def row_problem(row: Any) -> str | None:
@@ -232,15 +232,15 @@ RESUME_FIX = "remove that line (one resume's record; the run's first is manifest
 
 
 def record_problem(record: Any) -> str | None:
-    """What keeps a manifest record from being one (`harness.grid.manifest`): an object whose `cells` is an object
-    of objects, each with its `cell`; or None."""
-    problem = object_problem(record, ["cells"])
-    if problem:
-        return problem
-    if not isinstance(record["cells"], dict):
+    """What keeps a manifest record from being one (`harness.grid.manifest`): an object whose `cells`, where it
+    has them, are an object of objects; or None."""
+    if not isinstance(record, dict):
+        return f"a JSON {type(record).__name__}, not an object"
+    cells = record.get("cells", {})
+    if not isinstance(cells, dict):
         return "its cells are not an object"
-    bad = next((k for k, e in record["cells"].items() if object_problem(e, ["cell"])), None)
-    return None if bad is None else f"its entry of cell {bad}: {object_problem(record['cells'][bad], ['cell'])}"
+    bad = next((k for k, e in cells.items() if not isinstance(e, dict)), None)
+    return None if bad is None else f"its entry of cell {bad} is not an object"
 
 
 def recorded_cells(root: Path) -> dict[str, dict[str, Any]]:
