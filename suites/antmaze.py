@@ -143,8 +143,9 @@ D4RL_QVEL_NOISE = 0.1  # 0.1 * N(0, 1) on every qvel entry at reset
 
 
 def all_tasks() -> tuple[str, ...]:
-    """The D4RL tasks, the OGBench-protocol ones (every maze of suites/locomaze.py), the D4RL-protocol ones."""
-    return D4RL_TASKS + GENERATED.tasks + D4RL_GEN.tasks
+    """The D4RL tasks, the D4RL-protocol ones made here, the OGBench-protocol ones (every maze of suites/locomaze.py,
+    last, so a maze declared there adds its tasks at the end)."""
+    return D4RL_TASKS + D4RL_GEN.tasks + GENERATED.tasks
 
 
 def parse_task(task: str) -> tuple[str, str]:

@@ -138,7 +138,7 @@ def test_tasks_work_offline_and_the_run_says_which(
     assert set(A.GENERATED.tasks) == {
         f"antmaze-{m}-{k}" for m in ("medium", "large", "giant", "ultra") for k in ("navigate", "stitch")
     }
-    assert A.SUITE.tasks == A.D4RL_TASKS + A.GENERATED.tasks + A.D4RL_GEN.tasks
+    assert A.SUITE.tasks == A.D4RL_TASKS + A.D4RL_GEN.tasks + A.GENERATED.tasks
     seen: list = []
     monkeypatch.setattr(harness.grid, "run_grid", lambda cells, configs, opts, argv: seen.extend(cells) or 0)
     assert (

@@ -17,6 +17,8 @@ import pytest
 
 from harness.results import load_results
 
+pytestmark = pytest.mark.slow  # a two-node Ray cluster and a killed grid: about 3.5 min of a worker (-m slow)
+
 ROOT = Path(__file__).resolve().parent.parent
 STEPS, EVERY = 500, 100  # five rows a cell: the kill lands after a cell's first, well before its last
 

@@ -294,6 +294,7 @@ def test_a_sigterm_stops_the_driver_with_a_resume_hint_and_the_rerun_finishes(
     assert resumed.returncode == 0 and len(list((out / "done").glob("*.json"))) == 4, resumed.stderr[-2000:]
 
 
+@pytest.mark.slow  # a Ray grid of 3 seeds x 2 tasks (about 3.5 min of a worker): run with -m slow
 def test_diverged_cells_and_seeds_fail_alone_and_the_others_finish(tmp_path: Path, session_home: Path) -> None:
     """One grid, seed groups of 2 over seeds 0-2: `nan-at` diverges in every seed, both in a group ([0, 1]) and
     alone ([2]); `nan-seed` diverges in seed 1 only, inside its group, whose seed 0 and whose other task (seed 2)

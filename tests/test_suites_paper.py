@@ -261,7 +261,7 @@ def test_ultra_eval_env_uses_d4rl_goal_start_and_ant() -> None:
     for seed in range(5):
         obs, goal = env.reset(EvalTask("d4rl-goal"), seed=seed)
         d4rl_goal = A.env_to_d4rl_xy(goal[:2], A.ultra_d4rl_map())
-        assert ((d4rl_goal >= [52.0, 36.0]) & (d4rl_goal < [53.5, 37.5])).all()  # centre + U[0,1) + U[0,0.5)
+        assert ((d4rl_goal >= [51.0, 35.0]) & (d4rl_goal <= [52.5, 36.5])).all()  # HIQL's d4rl_ext (TAP's shift)
         assert np.abs(A.env_to_d4rl_xy(obs[:2], A.ultra_d4rl_map())).max() <= 0.1  # D4RL start: origin +- 0.1
         goals.append(goal[:2])
     assert len({tuple(np.round(g, 4)) for g in goals}) == 5
