@@ -127,6 +127,11 @@ def te_loss(params: dict, target_params: dict, batch: dict, cfg: RDHRLConfig) ->
 # ---------------------------------------------------------------- TE's and V's error against the data
 
 
+def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
+    """The mean of `x` over the rows where `mask` is 1 (0 where there is none)."""
+    return (x * mask).sum() / jnp.maximum(mask.sum(), 1.0)
+
+
 def data_value(steps: jax.Array, discount: float) -> jax.Array:
     """The data's own discounted step count to a goal `steps` ahead on the trajectory, on HIQL's scale (-1 per
     step until the goal): -(1 - gamma^k) / (1 - gamma). An optimal value is at least this (the data's path is
@@ -174,9 +179,8 @@ def data_errors(state: AgentState, batch: dict) -> dict[str, jax.Array]:
         error = estimate - truth
         for where in ("at_entry", "off_entry"):
             mask = batch[f"data_{where}"]
-            n = jnp.maximum(mask.sum(), 1.0)
-            out[f"{name}_data_error_{where}"] = (jnp.abs(error) * mask).sum() / n
-            out[f"{name}_data_bias_{where}"] = (error * mask).sum() / n
+            out[f"{name}_data_error_{where}"] = masked_mean(jnp.abs(error), mask)
+            out[f"{name}_data_bias_{where}"] = masked_mean(error, mask)
     return out
 
 

@@ -57,7 +57,7 @@ from algorithms.common.networks import (
     gaussian_sample,
 )
 from algorithms.rdhrl.config import RDHRLConfig
-from algorithms.rdhrl.te import steps_to_goal, te_values
+from algorithms.rdhrl.te import masked_mean, steps_to_goal, te_values
 from harness.data.samplers import Tables
 
 TI_TEMPERATURE_CAP = 1e4  # cap on beta^d (Eq. 10) so beta > 1 and long d cannot overflow to inf
@@ -382,10 +382,6 @@ def ti_weights(adv: jax.Array, distance: jax.Array, cfg: RDHRLConfig) -> jax.Arr
 def value_at_goal(cfg: RDHRLConfig) -> float:
     """TE(g, g): 0 on HIQL's scale (-1 per step until g), 1 under Eq. 9's reward (g reached)."""
     return 1.0 if cfg.te_reward == "paper" else 0.0
-
-
-def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
-    return (x * mask).sum() / jnp.maximum(mask.sum(), 1.0)
 
 
 def ti_loss(params: dict, state: AgentState, batch: dict) -> tuple[jax.Array, dict]:
