@@ -256,6 +256,9 @@ def eval_maze(maze: str) -> locomaze.LocoMaze:
     return locomaze.LocoMaze(f"d4rl-{maze}-test", EPISODE_LIMITS[maze], layout=EVAL_WALLS[maze], eval_cells=cells)
 
 
+ACTION_DIM = 8  # the ant's actuators
+
+
 def _unit(vector: np.ndarray) -> np.ndarray:
     return vector / (np.linalg.norm(vector) + 1e-6)
 
@@ -267,6 +270,21 @@ def _reset(env: Any, seed: int, start: Ij, goal_cell: Ij, start_xy: np.ndarray, 
     env.set_xy(start_xy)
     env.set_goal(goal_xy=goal)
     return env.get_ob()
+
+
+def expert_action(
+    act: locomaze.Controller,
+    ob: np.ndarray,
+    goal: np.ndarray,
+    oracle: MazeOracle,
+    maze: str,
+    rng: np.random.Generator,
+    noise: float,
+) -> np.ndarray:
+    """`create_navigation_policy` + `--noisy`: the expert's action toward this step's waypoint, plus N(0, noise^2),
+    clipped to [-1, 1] (noise 0: the noiseless expert of the gate)."""
+    direction = _unit(waypoint(ob[:2], goal, oracle, maze, rng) - ob[:2])
+    return np.clip(act(ob, direction) + rng.normal(0.0, noise, ACTION_DIM), -1.0, 1.0)
 
 
 def _episodes(job: tuple[str, str, str, int, list[int], int, float]) -> dict[str, np.ndarray]:
@@ -287,8 +305,7 @@ def _episodes(job: tuple[str, str, str, int, list[int], int, float]) -> dict[str
         start_xy = reset_xy(cell_centre(start), CELL_SHIFT[maze], rng)
         ob = _reset(env, int(rng.integers(2**31)), start, goal_cell, start_xy, goal)
         for _ in range(rows):
-            direction = _unit(waypoint(ob[:2], goal, oracle, maze, rng) - ob[:2])
-            action = np.clip(act(ob, direction) + rng.normal(0.0, noise, env.action_space.shape[0]), -1.0, 1.0)
+            action = expert_action(act, ob, goal, oracle, maze, rng, noise)
             next_ob, _, _, _, info = env.step(action)
             for key, value in zip(out, (ob, action, goal, info["qpos"], info["qvel"])):
                 out[key].append(np.asarray(value, dtype=np.float32))
@@ -452,3 +469,29 @@ class GeneratedD4RL:
     def make_env(self, task: str) -> D4RLProtocolEvalEnv:
         maze, _ = self.parse(task)
         return D4RLProtocolEvalEnv(maze)
+
+
+# ---------------------------------------------------------------- the expert's gate on D4RL's maps
+
+
+def oracle_led_episodes(maze: str, episodes: int = 50, seed: int = 0) -> list[dict[str, float]]:
+    """The expert's quality gate on `maze` (reports/antmaze-expert.md's, on D4RL's maps): noiseless episodes of the
+    evaluation task (start (1, 1), the evaluation goal drawn per episode, the episode limit), led by the data
+    protocol's waypoints over the evaluation map. Per episode: success, steps, final distance to the goal and the
+    torso's lowest height (below ~0.3 the ant has flipped)."""
+    env = D4RLProtocolEvalEnv(maze)
+    oracle = MazeOracle(np.array(EVAL_WALLS[maze]))
+    act = locomaze.controller("ant")
+    records = []
+    for episode in range(episodes):
+        rng = np.random.default_rng(seed + episode)
+        ob, target = env.reset(EvalTask("d4rl-goal"), seed + episode)
+        goal, success, lowest, steps = target[:2].astype(np.float64), 0.0, float(ob[2]), 0
+        for steps in range(1, env.max_episode_steps + 1):
+            ob, success, done = env.step(expert_action(act, ob, goal, oracle, maze, rng, 0.0))
+            lowest = min(lowest, float(ob[2]))
+            if done:
+                break
+        distance = float(np.linalg.norm(ob[:2] - goal))
+        records.append(dict(success=success, steps=steps, final_distance=distance, lowest_z=lowest))
+    return records

@@ -137,3 +137,27 @@ def test_d4rl_protocol_evaluation_starts_and_goals() -> None:
     assert np.all(np.abs(ob[:2]) <= 0.1)  # the start cell (1, 1) is the origin; U(+-0.1)
     assert 51.0 <= goal[0] <= 52.5 and 35.0 <= goal[1] <= 36.5  # HIQL's ultra goal, as the D4RL task's
     np.testing.assert_array_equal(goal[2:], ob[2:])
+
+
+def test_expert_gate_reaches_the_medium_goal_led_by_d4rls_waypoints() -> None:
+    """The gate's episode: the noiseless expert, led by the data protocol's waypoints over the evaluation map,
+    walks from (1, 1) to the medium maze's goal cell (6, 6) (a straight line there runs into walls), upright."""
+    (record,) = P.oracle_led_episodes("medium", episodes=1)
+    assert record["success"] == 1.0 and record["final_distance"] <= P.SUCCESS_RADIUS
+    assert 100 < record["steps"] < P.EPISODE_LIMITS["medium"] and record["lowest_z"] > 0.3
+
+
+def test_expert_action_is_the_waypoint_direction_plus_clipped_noise() -> None:
+    from suites.maze_oracle import MazeOracle
+
+    oracle = MazeOracle(np.array(P.walls(P.DATA_MAPS["medium"])))
+    seen = []
+    act = lambda ob, direction: (seen.append(direction), np.full(P.ACTION_DIM, 0.9))[1]  # noqa: E731
+    ob, goal = np.zeros(29), P.cell_centre((1, 2)) + 0.3  # the next cell is the goal's: the waypoint is g
+    quiet = P.expert_action(act, ob, goal, oracle, "medium", np.random.default_rng(0), 0.0)
+    np.testing.assert_allclose(seen[0], goal / np.linalg.norm(goal), atol=1e-5)
+    np.testing.assert_array_equal(quiet, np.full(P.ACTION_DIM, 0.9))
+    noisy = P.expert_action(act, ob, goal, oracle, "medium", np.random.default_rng(0), 0.2)
+    expected = np.clip(0.9 + np.random.default_rng(0).normal(0.0, 0.2, P.ACTION_DIM), -1.0, 1.0)
+    np.testing.assert_allclose(noisy, expected)
+    assert noisy.max() == 1.0  # 0.9 + noise clipped
