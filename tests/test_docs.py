@@ -1,5 +1,5 @@
 """The README and docs/ stay true to the code: docs/cli.md's reference is what the parser renders, the README's
-command list names exactly the parser's commands, and every relative link points at a file that exists."""
+command list names exactly the parser's commands, and every relative link points at a file (and heading) that exists."""
 
 from __future__ import annotations
 
@@ -18,9 +18,24 @@ FENCE = re.compile(r"^```.*?^```", re.S | re.M)
 
 
 def relative_links(text: str) -> list[str]:
-    """The link targets of Markdown text outside fenced code and inline code, less web and in-page links."""
+    """The link targets of Markdown text outside fenced code and inline code, less web links."""
     prose = re.sub(r"`[^`\n]*`", "", FENCE.sub("", text))
-    return [t for t in LINK.findall(prose) if not re.match(r"[a-z][a-z0-9+.-]*:|#", t)]
+    return [t for t in LINK.findall(prose) if not re.match(r"[a-z][a-z0-9+.-]*:", t)]
+
+
+def anchors(text: str) -> set[str]:
+    """The anchors GitHub gives a Markdown file's headings: lower case, punctuation dropped, spaces to hyphens."""
+    headings = re.findall(r"^#+ (.+)$", FENCE.sub("", text), re.M)
+    return {re.sub(r"[^\w\- ]", "", h.strip().lower()).replace(" ", "-") for h in headings}
+
+
+def broken(page: Path, target: str) -> bool:
+    """Whether a relative link of `page` misses: its file does not exist, or a Markdown file lacks its anchor."""
+    path, _, anchor = target.partition("#")
+    file = page.parent / path if path else page
+    if not file.exists():
+        return True
+    return bool(anchor) and file.suffix == ".md" and anchor not in anchors(file.read_text())
 
 
 def test_the_cli_reference_is_what_the_parser_renders() -> None:
@@ -48,10 +63,11 @@ def test_the_readme_lists_exactly_the_parser_commands() -> None:
 
 def test_relative_links_finds_links_and_skips_code_and_urls() -> None:
     text = "[a](docs/x.md#part) ![b](img.png) [c](https://e.org) [d](#here) `[e](f.md)`\n```\n[g](h.md)\n```\n"
-    assert relative_links(text) == ["docs/x.md#part", "img.png"]
+    assert relative_links(text) == ["docs/x.md#part", "img.png", "#here"]
+    assert anchors("# The lock, and `harness run`\n```\n# not a heading\n```\n") == {"the-lock-and-harness-run"}
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_every_relative_link_points_at_a_file(page: Path) -> None:
-    missing = [t for t in relative_links(page.read_text()) if not (page.parent / t.split("#")[0]).exists()]
-    assert missing == [], f"{page.relative_to(ROOT)} links to files that do not exist: {missing}"
+    missing = [t for t in relative_links(page.read_text()) if broken(page, t)]
+    assert missing == [], f"{page.relative_to(ROOT)} links to files or headings that do not exist: {missing}"
