@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import h5py
@@ -161,3 +162,22 @@ def test_expert_action_is_the_waypoint_direction_plus_clipped_noise() -> None:
     expected = np.clip(0.9 + np.random.default_rng(0).normal(0.0, 0.2, P.ACTION_DIM), -1.0, 1.0)
     np.testing.assert_allclose(noisy, expected)
     assert noisy.max() == 1.0  # 0.9 + noise clipped
+
+
+def test_data_info_counts_flipped_episodes_and_goals_reached() -> None:
+    """`harness data info`'s ant facts on three hand-made episodes of two rows: one flips (torso quaternion
+    (0, 1, 0, 0): upside down), one comes within 0.5 of its `infos/goal`, one does neither."""
+    from harness.data.dataset import GoalDataset
+    from harness.data.views import describe
+
+    obs = np.zeros((6, 29))
+    obs[:, 3] = 1.0  # upright: w = 1
+    obs[1, 3:5] = (0.0, 1.0)  # episode 0's second row upside down
+    goal = np.full((6, 2), 5.0)
+    obs[3, :2] = (4.7, 5.2)  # episode 1's second row 0.36 from its goal
+    ends = np.array([0, 1, 0, 1, 0, 1], dtype=bool)
+    data = GoalDataset(obs, np.zeros((6, 8)), obs, ends, extras={"infos/goal": goal}, meta={"loco": "ant"})
+    text = describe(data)
+    assert "flipped       0.333 of episodes, 0.167 of states" in text
+    assert "goal reached  0.333 of episodes" in text
+    assert "flipped" not in describe(dataclasses.replace(data, meta={}))

@@ -23,8 +23,38 @@ def describe(dataset: GoalDataset) -> str:
         f"goal range    min {np.round(dataset.goals(dataset.observations).min(0), 2).tolist()} "
         f"max {np.round(dataset.goals(dataset.observations).max(0), 2).tolist()}",
         f"extras        {', '.join(sorted(dataset.extras)) or '-'}",
+        *ant_episode_facts(dataset),
     ]
     return "\n".join(lines)
+
+
+GOAL_RADIUS = 0.5  # D4RL's and OGBench's antmaze success radius
+
+
+def upside_down(quaternions: np.ndarray) -> np.ndarray:
+    """Rows whose torso up axis points below the horizon: 1 - 2 (qx^2 + qy^2) < 0 for quaternions (w, x, y, z)."""
+    return 1.0 - 2.0 * (quaternions[:, 1] ** 2 + quaternions[:, 2] ** 2) < 0.0
+
+
+def episode_any(flags: np.ndarray, episode_ends: np.ndarray) -> np.ndarray:
+    """Per episode: whether any of its rows is flagged."""
+    episode = np.concatenate([[0], np.cumsum(episode_ends)[:-1]])
+    return np.bincount(episode, weights=flags.astype(np.float64), minlength=int(episode_ends.sum())) > 0
+
+
+def ant_episode_facts(dataset: GoalDataset) -> list[str]:
+    """On an ant's data (observations x, y, z, torso quaternion, ...): the share of episodes with a flip, and, where
+    the rows carry their episode's goal (`infos/goal`, D4RL's layout), the share of episodes that come within 0.5
+    of it. Nothing for other data."""
+    if dataset.meta.get("loco") != "ant":
+        return []
+    observations, ends = np.asarray(dataset.observations), np.asarray(dataset.episode_ends, dtype=bool)
+    flipped = upside_down(observations[:, 3:7])
+    lines = [f"flipped       {episode_any(flipped, ends).mean():.3f} of episodes, {flipped.mean():.3f} of states"]
+    if "infos/goal" in dataset.extras:
+        near = np.linalg.norm(observations[:, :2] - np.asarray(dataset.extras["infos/goal"])[:, :2], axis=1)
+        lines.append(f"goal reached  {episode_any(near <= GOAL_RADIUS, ends).mean():.3f} of episodes (within 0.5)")
+    return lines
 
 
 def draw_maze_walls(ax: object, maze: Maze) -> None:
