@@ -486,12 +486,10 @@ def oracle_led_episodes(maze: str, episodes: int = 50, seed: int = 0) -> list[di
     for episode in range(episodes):
         rng = np.random.default_rng(seed + episode)
         ob, target = env.reset(EvalTask("d4rl-goal"), seed + episode)
-        goal, success, lowest, steps = target[:2].astype(np.float64), 0.0, float(ob[2]), 0
-        for steps in range(1, env.max_episode_steps + 1):
+        goal, success, lowest, steps, done = target[:2].astype(np.float64), 0.0, float(ob[2]), 0, False
+        while not done and steps < env.max_episode_steps:
             ob, success, done = env.step(expert_action(act, ob, goal, oracle, maze, rng, 0.0))
-            lowest = min(lowest, float(ob[2]))
-            if done:
-                break
+            lowest, steps = min(lowest, float(ob[2])), steps + 1
         distance = float(np.linalg.norm(ob[:2] - goal))
         records.append(dict(success=success, steps=steps, final_distance=distance, lowest_z=lowest))
     return records
