@@ -33,14 +33,20 @@ def cmd_list(args: argparse.Namespace) -> int:
     if args.what == "algorithms":
         for name, algo in registry.algorithms().items():
             print(f"{name:14s} {algo.description}")
-    elif args.what == "suites":
+        return 0
+    if args.what == "suites":
         for name, suite in registry.suites().items():
             print(f"{name:14s} {suite.description} ({len(suite.tasks)} tasks)")
-    else:
-        suites = [registry.get_suite(args.suite)] if args.suite else list(registry.suites().values())
-        for suite in suites:
-            for task in suite.tasks:
-                print(f"{suite.name:12s} {task}")
+        return 0
+    suites = [registry.get_suite(args.suite)] if args.suite else list(registry.suites().values())
+    if args.what == "configs":
+        from harness.config_listing import configs_markdown
+
+        print(configs_markdown(suites, registry.algorithms()), end="")
+        return 0
+    for suite in suites:
+        for task in suite.tasks:
+            print(f"{suite.name:12s} {task}")
     return 0
 
 
@@ -267,9 +273,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="harness", description="Offline goal-conditioned hierarchical RL benchmark")
     sub = p.add_subparsers(dest="command", required=True)
 
-    ls = sub.add_parser("list", help="list algorithms, suites or tasks")
-    ls.add_argument("what", choices=["algorithms", "suites", "tasks"])
-    ls.add_argument("--suite")
+    ls = sub.add_parser("list", help="list algorithms, suites, tasks or the configs each task's cells get")
+    ls.add_argument(
+        "what",
+        choices=["algorithms", "suites", "tasks", "configs"],
+        help="configs: Markdown tables of every task x algorithm's resolved cpu and paper configs, the fields that "
+        "differ from the plugin's defaults (reports/configs.md)",
+    )
+    ls.add_argument("--suite", help="only this suite's tasks (tasks, configs)")
     ls.set_defaults(func=cmd_list)
 
     data = sub.add_parser("data", help="generate / inspect / plot datasets")
