@@ -23,10 +23,13 @@ from harness.plugin import Algorithm, Spec
 
 @dataclass(frozen=True)
 class GCBCConfig:
-    lr: float = 3e-4
-    batch_size: int = 1024
-    actor_hidden_dims: tuple[int, ...] = (256, 256)
-    discount: float = 0.99  # only used if actor goals are sampled geometrically
+    """GCBC's settings (names in the comments: OGBench's `impls/agents/gcbc.py` get_config). No suite's settings
+    rows change them: every task runs these (the cpu profile a smaller batch; reports/configs.md)."""
+
+    lr: float = 3e-4  # Adam learning rate (OGBench `lr`)
+    batch_size: int = 1024  # transitions per update (OGBench `batch_size`)
+    actor_hidden_dims: tuple[int, ...] = (256, 256)  # pi's MLP (HIQL's and RD-HRL's policy MLP; OGBench: 512 x 3)
+    discount: float = 0.99  # gamma of geometric goal sampling, which GCBC does not use (its goals are uniform future)
 
     def sampling(self) -> GoalSampling:
         return GoalSampling(discount=self.discount)

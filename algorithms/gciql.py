@@ -26,15 +26,23 @@ from harness.plugin import Algorithm, Spec
 
 @dataclass(frozen=True)
 class GCIQLConfig:
-    lr: float = 3e-4
-    batch_size: int = 1024
-    value_hidden_dims: tuple[int, ...] = (512, 512, 512)
-    actor_hidden_dims: tuple[int, ...] = (256, 256)
-    layer_norm: bool = True
-    discount: float = 0.99
-    tau: float = 0.005
-    expectile: float = 0.9  # HIQL's IQL baseline: 0.9 on antmaze medium/large, 0.7 on ultra
-    alpha: float = 3.0  # AWR temperature: 3 on antmaze medium/large, 1 on ultra/kitchen/CALVIN
+    """GC-IQL's settings (names in the comments: HIQL's code for its IQL baseline, OGBench's `impls/agents/gciql.py`).
+
+    The code defaults are HIQL's IQL baseline on antmaze medium/large (expectile 0.9, AWR temperature 3). The suites'
+    settings rows (suites/*.py; reports/configs.md lists every cell's result) set HIQL's other ones: expectile 0.7
+    and alpha 1 on kitchen, CALVIN and the D4RL antmaze-ultra tasks (and their -gen twins, with discount 0.995).
+    Every other task (pointmaze, antmaze-*-{navigate,stitch}, manipspace, ogbench) runs the code defaults.
+    """
+
+    lr: float = 3e-4  # Adam learning rate (OGBench `lr`)
+    batch_size: int = 1024  # transitions per update (OGBench `batch_size`)
+    value_hidden_dims: tuple[int, ...] = (512, 512, 512)  # V's and the twin Q's MLP (OGBench `value_hidden_dims`)
+    actor_hidden_dims: tuple[int, ...] = (256, 256)  # pi's MLP (HIQL's policy MLP; OGBench: 512 x 3)
+    layer_norm: bool = True  # LayerNorm in V's and Q's MLP (OGBench `layer_norm`, HIQL `use_layer_norm`)
+    discount: float = 0.99  # gamma of Q's TD backup and of the value goals' geometric sampling (OGBench `discount`)
+    tau: float = 0.005  # Polyak rate of the target twin Q (OGBench `tau`)
+    expectile: float = 0.9  # IQL expectile tau of V's loss (HIQL `pretrain_expectile`, OGBench `expectile`)
+    alpha: float = 3.0  # AWR temperature beta of pi (HIQL `temperature`; OGBench `alpha` with actor_loss="awr")
 
     def sampling(self) -> GoalSampling:
         return GoalSampling(discount=self.discount)

@@ -37,23 +37,36 @@ from harness.plugin import Algorithm, Spec
 
 @dataclass(frozen=True)
 class HierarchicalConfig:
-    lr: float = 3e-4
-    batch_size: int = 1024
-    value_hidden_dims: tuple[int, ...] = (512, 512, 512)
-    actor_hidden_dims: tuple[int, ...] = (256, 256)
-    layer_norm: bool = True
-    discount: float = 0.99
-    tau: float = 0.005
-    expectile: float = 0.7
-    low_alpha: float = 1.0  # AWR temperature beta of the low level
-    high_alpha: float = 1.0  # AWR temperature beta of the high level
-    rep_dim: int | None = 10  # None: no goal representation; pi^h predicts raw states
-    waysteps: int = 25  # H
-    train_value: bool = True  # False = HGCBC (no value; pure hierarchical BC)
-    value_p_curgoal: float = 0.2
-    value_p_trajgoal: float = 0.5
-    value_p_randomgoal: float = 0.3
-    high_p_randomgoal: float = 0.3
+    """HIQL's and HGCBC's settings (and RD-HRL's, which extends them). Names in the comments: HIQL's code
+    (Park et al., 2023, its main.py flags), OGBench's `impls/agents/hiql.py` get_config, RD-HRL's Table 4.
+
+    The code defaults are HIQL's published D4RL antmaze ones (beta = 1 at both levels, H = 25, high-level goals
+    random w.p. 0.3, gamma = 0.99). The suites' settings rows (family "hierarchical" / "hierarchical-awr",
+    suites/*.py; reports/configs.md lists every cell's result) change them where another protocol runs:
+    OGBench's on its protocol's tasks (pointmaze, antmaze-*-{navigate,stitch}, manipspace: low_alpha = high_alpha
+    = 3; high_p_randomgoal 0 on navigate and manipspace, 0.5 on stitch; discount 0.995 on the giant mazes and
+    antmaze-ultra-*-{navigate,stitch}; waysteps 10 on manipspace), and HIQL's H = 50 on every antmaze-ultra-*.
+    The D4RL antmaze medium/large tasks (and their -gen twins), kitchen, CALVIN and the ogbench suite run the code
+    defaults.
+    """
+
+    lr: float = 3e-4  # Adam learning rate (Table 4; OGBench `lr`)
+    batch_size: int = 1024  # transitions per update (Table 4; HIQL / OGBench `batch_size`)
+    value_hidden_dims: tuple[int, ...] = (512, 512, 512)  # V's and phi's MLP (Table 4; OGBench's name)
+    actor_hidden_dims: tuple[int, ...] = (256, 256)  # pi^h's and pi^l's MLP (Table 4's policy MLP; OGBench: 512 x 3)
+    layer_norm: bool = True  # LayerNorm in V's and phi's MLP (HIQL `use_layer_norm`, OGBench `layer_norm`)
+    discount: float = 0.99  # gamma (Table 4's value discount; OGBench `discount`)
+    tau: float = 0.005  # target-network Polyak rate (Table 4's target network decay rate; OGBench `tau`)
+    expectile: float = 0.7  # IQL expectile tau of V's loss, Eq. 11 (HIQL `pretrain_expectile`, OGBench `expectile`)
+    low_alpha: float = 1.0  # AWR temperature beta of pi^l, Eq. 4 (HIQL `temperature`, OGBench `low_alpha`)
+    high_alpha: float = 1.0  # AWR temperature beta of pi^h, Eq. 3 (HIQL `high_temperature`, OGBench `high_alpha`)
+    rep_dim: int | None = 10  # dim of phi, the goal representation (HIQL/OGBench `rep_dim`); None: pi^h predicts states
+    waysteps: int = 25  # H, the steps to pi^h's subgoal s_{t+H} (HIQL `way_steps`, OGBench `subgoal_steps`)
+    train_value: bool = True  # False = HGCBC (no value; pure hierarchical BC); no counterpart elsewhere
+    value_p_curgoal: float = 0.2  # P(V's goal = s_t) (HIQL `p_currgoal`, OGBench `value_p_curgoal`)
+    value_p_trajgoal: float = 0.5  # P(V's goal = a geometric future state) (HIQL `p_trajgoal`; OGBench's name)
+    value_p_randomgoal: float = 0.3  # P(V's goal = a random dataset state) (HIQL `p_randomgoal`; OGBench's name)
+    high_p_randomgoal: float = 0.3  # P(pi^h's goal is a random state) (HIQL's name; OGBench `actor_p_randomgoal`)
 
     def sampling(self) -> GoalSampling:
         return GoalSampling(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import inspect
+
 import pytest
 
 from harness.cli import main
@@ -63,3 +65,26 @@ def test_changed_fields_are_those_off_the_defaults() -> None:
         "train_value": False,
         "high_p_randomgoal": 0.0,
     }
+
+
+def uncommented_fields(cls: type) -> list[str]:
+    """The fields `cls` itself declares without a comment on their line or on a comment line right above it."""
+    lines = inspect.getsource(cls).splitlines()
+    missing = []
+    for name in cls.__dict__.get("__annotations__", {}):
+        at = next(i for i, line in enumerate(lines) if line.strip().startswith(f"{name}:"))
+        if "#" not in lines[at] and not lines[at - 1].strip().startswith("#"):
+            missing.append(name)
+    return missing
+
+
+def test_every_config_field_of_the_built_in_algorithms_has_its_comment() -> None:
+    """Each field of algorithms/'s config classes says what it is (OGBench's get_config style), so a new field
+    without its comment fails here."""
+    from harness.registry import algorithms
+
+    classes = {type(algo.config("paper")) for algo in algorithms().values()}
+    built_in = [cls for cls in classes if cls.__module__.startswith("algorithms.")]
+    assert len(built_in) == 4  # GCBC's, GC-IQL's, the hierarchical family's, RD-HRL's
+    for cls in built_in:
+        assert uncommented_fields(cls) == [], f"{cls.__name__}: fields without a comment"

@@ -10,10 +10,6 @@ beta to the power d). The default is 10.0 under `ti_weighting="per-step"` (exp(1
 step of the macro-step, chosen in reports/rdhrl-diagnosis.md); `rdhrl-paper` uses Eq. 10's beta-d form with
 beta = 1.0 (beta^d = 1 at every d, so AWR at temperature 1), because HIQL's 3 raised to d and capped at
 TI_TEMPERATURE_CAP makes exp(beta^d A^TI) close to a sign filter; None reads the task's high_alpha.
-
-Where the code's defaults and the suites' differ: the suites' settings rows (suites/*.py, family "rdhrl") set TRE
-per task (cluster_features "xy" on the generated ant mazes, "suite:task" on manipspace; n_clusters per maze,
-min_future_clusters 4 on the OGBench-protocol mazes); `rdhrl-paper` does not take those rows.
 """
 
 from __future__ import annotations
@@ -31,17 +27,32 @@ SUITE_FEATURES = "suite:"  # cluster_features "suite:NAME": the dataset's meta["
 
 @dataclass(frozen=True)
 class RDHRLConfig(hiql.HierarchicalConfig):
+    """RD-HRL's settings: HIQL's (hiql.HierarchicalConfig), then TRE's, TE's, TI's, the ablation switches and
+    acting's; the comments name each field's symbol and equation in the paper, or say that the paper is silent.
+
+    Where the code's defaults and the suites' differ (reports/configs.md lists every cell's resolved config): the
+    fields RD-HRL shares with HIQL take the "hierarchical" rows (hiql.HierarchicalConfig says which), and the suites'
+    "rdhrl" rows (suites/*.py, suites/locomaze.py's mazes) set TRE per task:
+      * cluster_features: the code's "goal" runs on pointmaze (its goal dims are x-y), the D4RL antmaze tasks (and
+        their -gen twins: all 29 dims), kitchen, CALVIN and ogbench; "xy" on antmaze-*-{navigate,stitch}; "suite:task"
+        on manipspace.
+      * n_clusters: the code's 60 (App. G.4's best N) everywhere but the generated mazes (pointmaze-*,
+        antmaze-*-{navigate,stitch}): 20, 35, 66, 68 on medium, large, giant, ultra.
+      * min_future_clusters: the code's 3 (the paper's FDI > 0) everywhere but those mazes: 4.
+    `rdhrl-paper` takes the "hierarchical" rows but not the "rdhrl" ones: it runs its own TRE settings everywhere.
+    """
+
     # TRE (Eq. 5-6, App. C)
     n_clusters: int | None = 60  # N; None = automatic (App. C, third difference of WCSS)
-    n_clusters_candidates: tuple[int, ...] = (10, 20, 30, 40, 50, 60, 70, 80, 90, 100)
+    n_clusters_candidates: tuple[int, ...] = (10, 20, 30, 40, 50, 60, 70, 80, 90, 100)  # App. C's {N_1, ..., N_n}
     min_future_clusters: int = 3  # Z = {c : FDI(c) * N + 2 >= this}; 3 is the paper's FDI > 0
     # CLUSTER_FEATURES: "goal": the suite's goal dims; "full": all dims; "xy": a maze agent's position;
     # or "suite:NAME": a suite's set (a str, not a Literal, for that form)
     cluster_features: str = "goal"
-    tre_seed: int = 0
+    tre_seed: int = 0  # K-Means' seed (Eq. 5; its initial centroids and subsample), the same for every training seed
     # TE (Eq. 8-9) and TI (Eq. 10)
-    te_hidden_dims: tuple[int, ...] = (512, 512, 512)
-    ti_hidden_dims: tuple[int, ...] = (256, 256)
+    te_hidden_dims: tuple[int, ...] = (512, 512, 512)  # TE's MLP (Table 4's second "TI module dimensions" row: TE's)
+    ti_hidden_dims: tuple[int, ...] = (256, 256)  # TI's MLP (Table 4's "TI module dimensions")
     ti_alpha: float | None = 10.0  # beta of Eq. 10 ("beta-d": exp(beta^d A^TI)); None = high_alpha
     # "beta-d" (Eq. 10 literally) | "per-step" (A^TI normalised by d: exp(ti_alpha * A^TI / d))
     ti_weighting: Literal["beta-d", "per-step"] = "per-step"
@@ -50,7 +61,7 @@ class RDHRLConfig(hiql.HierarchicalConfig):
     # categorical: a region's g^TI = its entry nearest the agent | its "medoid"
     ti_entry: Literal["nearest", "medoid"] = "nearest"
     ti_goal_clip: bool = True  # g itself is the TI target when the own trajectory reaches g before s_z
-    te_expectile: float = 0.7
+    te_expectile: float = 0.7  # IQL expectile tau of TE's loss (Eq. 8 writes a plain regression; HIQL's V uses 0.7)
     # TE's start states s_{t1}: "entries" (region entry steps) | "every-state" (any step; its macro-step ends at
     # its trajectory's next entry), so TE is trained wherever A^TI, -TRE and -TI read it (algorithms.rdhrl.te)
     te_starts: Literal["entries", "every-state"] = "entries"
