@@ -327,7 +327,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--profile", default="cpu", choices=["paper", "cpu", "smoke"])
     run.add_argument("--out", help="run directory (default runs/<suite>-<timestamp>); re-use it to resume")
-    run.add_argument("--set", action="append", help="ALGO.FIELD=V1[,V2...] config override / sweep axis")
+    run.add_argument(
+        "--set",
+        action="append",
+        help="ALGO.FIELD=V1[,V2...] config override / sweep axis; a tuple field's elements joined by x "
+        "(hiql.value_hidden_dims=256x256)",
+    )
     run.add_argument("--address", help="Ray cluster address (ray://host:port or auto); default: local Ray")
     run.add_argument("--cpus", type=float, default=1.0, help="CPUs per cell")
     run.add_argument("--gpus", type=float, default=0.0, help="GPUs per cell")

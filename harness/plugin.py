@@ -336,7 +336,10 @@ def value_problem(config: Any) -> str | None:
 
 
 def _coerce(value: Any, annotation: Any, name: str) -> Any:
-    """Turn a command-line string into the type of the config field."""
+    """Turn a command-line string (`--set`, a settings row) into the type of the config field `name`: a Literal's
+    value it spells; None from "none" / "null" where the field may be None; a bool from "true" / "false" / "1" /
+    "0"; a tuple from its elements separated by "x" (`value_hidden_dims=512x512x512`; ":" and spaces separate them
+    too), since "," separates a `--set` sweep's values; otherwise the field's type called on the string."""
     if not isinstance(value, str):
         return value
     origin = typing.get_origin(annotation)

@@ -88,3 +88,14 @@ def test_every_config_field_of_the_built_in_algorithms_has_its_comment() -> None
     assert len(built_in) == 4  # GCBC's, GC-IQL's, the hierarchical family's, RD-HRL's
     for cls in built_in:
         assert uncommented_fields(cls) == [], f"{cls.__name__}: fields without a comment"
+
+
+def test_a_tuple_field_takes_its_elements_joined_by_x() -> None:
+    """`--set` and settings rows spell a tuple as harness.plugin._coerce documents it (benchmarks/gpu_check.py's
+    paper-size nets: actor_hidden_dims=512x512x512), as "," separates a sweep's values."""
+    from algorithms.hiql import HIQL
+    from harness.plugin import apply_overrides
+
+    for text in ("512x512x512", "512:512:512", "512 512 512"):
+        config = apply_overrides(HIQL.config("smoke"), {"value_hidden_dims": text}, "hiql")
+        assert config.value_hidden_dims == (512, 512, 512), text
