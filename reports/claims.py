@@ -12,6 +12,7 @@ or "below" only where p < 0.05, "level within noise" otherwise.
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 from collections.abc import Sequence
@@ -178,10 +179,15 @@ def _signed(value: float) -> str:
 
 
 def _p(value: float) -> str:
-    """p with two significant digits (two decimals from 0.1 on, an exponent below 0.001); '–' where undefined."""
+    """p with two significant digits (two decimals from 0.1 on, an exponent below 0.001, a third where two would
+    round a p below ALPHA up to it); '–' where undefined."""
     if pd.isna(value):
         return "–"
-    return f"{value:.2f}" if value >= 0.095 else f"{value:.1e}".replace("-", "−") if value < 0.001 else f"{value:.2g}"
+    if value < 0.001:
+        return f"{value:.1e}".replace("-", "−")
+    digits = max(2, 1 - math.floor(math.log10(value)))
+    digits += value < ALPHA <= round(value, digits)  # never round a p below ALPHA up to it
+    return f"{value:.{digits}f}"
 
 
 def _seeds(seeds: Sequence[int]) -> str:
