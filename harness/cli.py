@@ -15,6 +15,7 @@ from harness.paths import check_dir, check_home
 
 if TYPE_CHECKING:
     from harness.report import ReportOptions
+    from harness.report.pair import PairOptions
     from harness.results import Cell
     from harness.suite import Suite
 
@@ -245,7 +246,7 @@ def report_options(args: argparse.Namespace) -> ReportOptions:
         rows_axis=args.rows,
         reference=args.reference,
         plots_dir=Path(args.plots) if args.plots else None,
-        metrics=tuple(_csv(args.metrics or "")),
+        metrics=tuple(_csv(",".join(args.metrics or []))),
         curves=args.curves,
         goals=args.goals,
         costs=args.costs,
@@ -254,13 +255,69 @@ def report_options(args: argparse.Namespace) -> ReportOptions:
     )
 
 
-def cmd_report(args: argparse.Namespace) -> int:
+# `harness report` flags that `--pair` does not read (its document is Markdown of both modes, goals and curves), and
+# their defaults; and those only `--pair` reads
+NOT_PAIRED = {
+    "format": "markdown",
+    "preset": "main",
+    "mode": "final",
+    "rows": "task",
+    "algos": None,
+    "reference": None,
+    "plots": None,
+    "curves": False,
+    "goals": False,
+    "costs": False,
+    "allow_mixed_data": False,
+}
+PAIRED_ONLY = {"arm": None, "title": None, "note": None, "seeds_needed": True}
+
+
+def _flags_given(args: argparse.Namespace, defaults: Mapping[str, Any]) -> list[str]:
+    return [f"--{k.replace('_', '-')}" for k, v in defaults.items() if getattr(args, k) != v]
+
+
+def pair_options(args: argparse.Namespace) -> PairOptions:
+    """The `harness report --pair` flags as the `PairOptions` that `pair_report` takes; a flag it does not read is
+    a HarnessError."""
+    from harness.report.pair import PairOptions
+
+    given = _flags_given(args, NOT_PAIRED)
+    if given:
+        dropped = ", ".join(given)
+        raise HarnessError(f"--pair draws its own tables (Markdown, both modes, goals, curves); drop {dropped}")
+    arms = [a.rpartition("=") for a in args.arm or []]
+    bad = [p for p in args.pair if len(p.split(",")) != 2] + [k + e + v for k, e, v in arms if not (k and v)]
+    if bad:
+        raise HarnessError(f"--pair takes A,B and --arm KEY=LABEL; got {', '.join(bad)}")
+    return PairOptions(
+        pairs=tuple(tuple(p.split(",")) for p in args.pair),
+        arms=tuple((key, label) for key, _, label in arms),
+        title=args.title or PairOptions.title,
+        note=args.note or "",
+        tasks=tuple(_csv(args.tasks)) if args.tasks else None,
+        metrics=tuple(_csv(",".join(args.metrics or []))),
+        seeds_needed=args.seeds_needed,
+    )
+
+
+def _report_text(args: argparse.Namespace) -> str:
+    if args.pair:
+        from harness.report.pair import pair_report
+
+        return pair_report(args.dirs, pair_options(args))
     from harness.report import render_report
 
+    given = _flags_given(args, PAIRED_ONLY)
+    if given:
+        raise HarnessError(f"{', '.join(given)} go with --pair A,B")
     if args.plots:
         check_dir(Path(args.plots), "--plots", "give --plots a directory you can write")
+    return render_report(args.dirs, report_options(args))
 
-    text = render_report(args.dirs, report_options(args))
+
+def cmd_report(args: argparse.Namespace) -> int:
+    text = _report_text(args)
     if args.output:
         Path(args.output).write_text(text)
         print(f"wrote {args.output}")
@@ -393,7 +450,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated: the table's algorithms, in column order (default: the preset's, then every other "
         "algorithm in the run dirs, by name)",
     )
-    rep.add_argument("--metrics", help="comma-separated training metrics to tabulate (e.g. ti_error,ti_beats_stay)")
+    rep.add_argument(
+        "--metrics",
+        "--metric",
+        action="append",
+        help="comma-separated training metrics to tabulate (e.g. ti_error,ti_beats_stay); may repeat",
+    )
     rep.add_argument("--curves", action="store_true", help="add a table per task of the score at every evaluation")
     rep.add_argument(
         "--goals", action="store_true", help="add a table per task of each evaluation goal's success at the end"
@@ -417,6 +479,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--plots", help="directory for PNG/PDF figures")
     rep.add_argument("--output", help="write the table to this file")
+    rep.add_argument(
+        "--pair",
+        action="append",
+        default=[],
+        help="A,B (may repeat): instead of the table, the paired difference A − B of two columns (keys or --arm "
+        "labels), seeds paired by seed id: per-seed scores, 95%% CI and p, final and over the curve, per task and "
+        "pooled, and the seed pairs 80%% power needs; DIR may end in @TASK,TASK (those tasks' cells only)",
+    )
+    rep.add_argument("--arm", action="append", help="with --pair, KEY=LABEL (may repeat): the columns shown, in order")
+    rep.add_argument("--title", help="with --pair: the document's title")
+    rep.add_argument("--note", help="with --pair: a paragraph under the title")
+    rep.add_argument(
+        "--seeds-needed",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="with --pair: beside each difference, the seed pairs that resolve it at p < 0.05 with 80%% power and "
+        "their cell time at the cost model's rates (default: shown)",
+    )
     rep.set_defaults(func=cmd_report)
     return p
 

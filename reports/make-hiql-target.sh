@@ -5,20 +5,16 @@
 # (main-pointmaze, main-antmaze-medium); old seeds 3-4 and all new seeds ran for this comparison.
 # Seeds are paired by seed id: a seed has the same initial parameters and the same batches in both.
 # Both arms are plain `hiql` cells: an arm is the dirs it ran in, so each arm's rows are tagged
-# `target=old` / `target=new` here, and reports/paired_tables.py draws the tables.
+# `target=old` / `target=new` here, and harness.report.pair (`harness report --pair`'s tables) draws the tables.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=reports/hiql-target-tables.md
 .venv/bin/python - > $OUT <<'PY'
-import sys
-
 import pandas as pd
 
-sys.path.insert(0, "reports")
-from paired_tables import document, present, tables  # noqa: E402
-
-from harness.report.columns import with_keys  # noqa: E402
-from harness.results import load_results  # noqa: E402
+from harness.report.columns import with_keys
+from harness.report.pair import document, present, tables
+from harness.results import load_results
 
 R = "reports/runs/"
 DIRS = {

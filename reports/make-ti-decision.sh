@@ -22,7 +22,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=reports/ti-decision-tables.md
 R=reports/runs
-.venv/bin/python reports/paired_tables.py \
+.venv/bin/harness report --no-seeds-needed \
   $R/ti-decision-antmaze-large-seeds $R/ti-decision-antmaze-medium-stitch \
   $R/ti-decision-pointmaze-large@pointmaze-large-navigate $R/ti-decision-pointmaze-large-stitch \
   $R/ti-decision-reached $R/ti-decision-goal-switch $R/hiql-target-new-pointmaze \

@@ -26,8 +26,9 @@ Conventions, stated once:
 
 Modules: `columns` (column keys and shown names), `scores` (scores, summary table, bolding), `reference`
 (published columns), `render` (Markdown, LaTeX, CSV), `stats` (rliable intervals, probability of improvement,
-paired test), `plots`, `provenance`, `assemble` (`ReportOptions`, `render_report`). The report's API is
-importable from here; the helpers the modules share are public names of the module they belong to
+paired test), `plots`, `provenance`, `assemble` (`ReportOptions`, `render_report`), `pair` (`harness report
+--pair`: a paired decision's document, `pair_report`) and `power` (the seed pairs a difference needs). The
+report's API is importable from here; the helpers the modules share are public names of the module they belong to
 (e.g. `columns.ordered_keys`, `scores.task_rows`, `render.render_grid`).
 """
 

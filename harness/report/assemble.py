@@ -116,6 +116,7 @@ def _table_algos(
 
 
 def check_metrics(rows: pd.DataFrame, metrics: Sequence[str]) -> None:
+    """A HarnessError naming the logged metrics where one of `metrics` is in no row."""
     missing = [m for m in metrics if f"metric/{m}" not in rows.columns]
     if missing:
         known = sorted(c.removeprefix("metric/") for c in rows.columns if c.startswith("metric/"))
@@ -152,7 +153,8 @@ def metrics_grid(
     return caption, ["task", "algorithm", "seeds", *metrics], body
 
 
-def _only_tasks(rows: pd.DataFrame, tasks: Sequence[str]) -> pd.DataFrame:
+def only_tasks(rows: pd.DataFrame, tasks: Sequence[str]) -> pd.DataFrame:
+    """The rows of `tasks`; a task without rows is a HarnessError naming the tasks there are."""
     missing = sorted(set(tasks) - set(rows["task"]))
     if missing:
         raise HarnessError(
@@ -258,7 +260,7 @@ def render_report(dirs: Iterable[Path | str | RunSource], options: ReportOptions
     if rows.empty:
         raise HarnessError(f"no results in {', '.join(map(str, dirs))}: no evaluation row written yet")
     if opts.tasks is not None:
-        rows = _only_tasks(rows, opts.tasks)
+        rows = only_tasks(rows, opts.tasks)
     check_metrics(rows, opts.metrics)
     failures, scores = load_failures(dirs), final_scores(rows, opts.mode)
     if opts.tasks is not None and not failures.empty:  # a failed cell of another task is no row of this report

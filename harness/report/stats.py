@@ -128,6 +128,7 @@ def _paired_line(task: str, a: str, b: str, pair: pd.DataFrame) -> dict[str, Any
         "b": b,
         "pairs": len(pair),
         "mean_diff": diff.mean(),
+        "sd_diff": diff.std(ddof=1),
         "ci_low": low,
         "ci_high": high,
         "p_value": p,
@@ -140,8 +141,8 @@ POOLED = "all tasks (pooled pairs)"
 def paired_comparison(scores: pd.DataFrame, a: str, b: str) -> pd.DataFrame:
     """Per task, the mean difference a - b over seeds both have (paired by seed id), with the 95% CI and
     p-value of a paired t-test (scipy.stats.ttest_rel); with more than one task, a last line (task `POOLED`)
-    tests every (task, seed) pair together. Fewer than 2 pairs: CI and p are NaN; identical differences:
-    the CI is that difference and p is NaN."""
+    tests every (task, seed) pair together. sd_diff: the differences' sample std (ddof=1). Fewer than 2 pairs: CI,
+    p and sd_diff are NaN; identical differences: the CI is that difference and p is NaN."""
     keyed = with_keys(scores).set_index(["task", "seed"])
     pairs = pd.concat(
         {"a": keyed.loc[keyed["key"] == a, "score"], "b": keyed.loc[keyed["key"] == b, "score"]},
