@@ -136,9 +136,22 @@ def data_view(args: argparse.Namespace, suite: Suite) -> str:
 
 
 def cmd_rollouts(args: argparse.Namespace) -> int:
-    from harness.rollouts import rollouts_report
+    from harness.rollouts import STALL_CELLS, rollouts_report, rollouts_summary
 
-    print(rollouts_report(Path(args.run_dir), args.cell, args.step, args.episodes, Path(args.out)))
+    bad = [a for a in args.acting if "=" not in a]
+    if bad:
+        raise HarnessError(f"--acting takes FIELD=V, got {', '.join(bad)}")
+    acting = dict(a.split("=", 1) for a in args.acting)  # typed by the config (Algorithm.acting_config)
+    if args.summary:
+        if args.out:
+            raise HarnessError("--summary draws nothing: drop --out")
+        stall = STALL_CELLS if args.stall_cells is None else args.stall_cells
+        print(rollouts_summary(Path(args.run_dir), args.cell, args.step, args.episodes, stall, acting))
+        return 0
+    if args.stall_cells is not None or len(args.cell) != 1 or not args.out:
+        raise HarnessError("a figure is of one --cell, to --out PNG; --summary takes several and --stall-cells")
+    episodes = 5 if args.episodes is None else args.episodes
+    print(rollouts_report(Path(args.run_dir), args.cell[0], args.step, episodes, Path(args.out), acting))
     return 0
 
 
@@ -416,10 +429,34 @@ def build_parser() -> argparse.ArgumentParser:
 
     ro = sub.add_parser("rollouts", help="replay a checkpoint's evaluation episodes and draw its targets")
     ro.add_argument("run_dir")
-    ro.add_argument("--cell", required=True, help="cell id (a folder name under RUN_DIR/rows)")
+    ro.add_argument(
+        "--cell", action="append", required=True, help="cell id (under RUN_DIR/rows); --summary: may repeat"
+    )
     ro.add_argument("--step", type=int, help="evaluation step of the checkpoint (default: the latest)")
-    ro.add_argument("--episodes", type=int, default=5, help="episodes, round-robin over the evaluation tasks")
-    ro.add_argument("--out", required=True, help="output PNG")
+    ro.add_argument(
+        "--episodes",
+        type=int,
+        help="episodes, round-robin over the evaluation tasks (default 5; --summary: all of its evaluation's)",
+    )
+    ro.add_argument("--out", help="output PNG (required, but with --summary)")
+    ro.add_argument(
+        "--summary",
+        action="store_true",
+        help="draw nothing: one Markdown line per cell of its episodes aggregated (succeeded, failed-episode steps, "
+        "the share of those steps with each target in a wall, stalled failures)",
+    )
+    ro.add_argument(
+        "--stall-cells",
+        type=float,
+        help="with --summary: a failure stalled if its position std over its last 200 steps is below this many "
+        "maze cells (default 0.5)",
+    )
+    ro.add_argument(
+        "--acting",
+        action="append",
+        default=[],
+        help="FIELD=V (may repeat): an acting-only config field for the replay (Algorithm.acting_reads)",
+    )
     ro.set_defaults(func=cmd_rollouts)
 
     re_ = sub.add_parser(

@@ -4,6 +4,10 @@ For each episode: the maze, the agent's path (coloured by time), start and goal,
 intermediate target the policy reports through the plugin's `act_step` hook (RD-HRL: g^TI,
 paper Fig. 5/6), drawn where the agent was heading at each step. The episodes are the cell's own
 evaluation episodes at that step (same env seeds), so a figure shows exactly what a row measured.
+
+`--summary` draws nothing: per cell, one Markdown line of its episodes' figures aggregated
+(`summarize`): how many succeeded, the failed episodes' steps, the share of those steps whose target
+(each the policy reports) lies in a wall, and how many failures stalled.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from harness.suite import EvalTask, ReportsSubTasks, eval_env_cap
 from harness.train import load_checkpoint, make_policy
 
 STALL_WINDOW = 200  # steps over which a position std of ~0 means the agent is stuck
+STALL_CELLS = 0.5  # a stall: position std over the last STALL_WINDOW steps below this many maze cells
 
 
 @dataclass
@@ -245,13 +250,98 @@ def replay(
     return recorded, maze_of(dataset.meta), saved_step
 
 
-def rollouts_report(run_dir: Path, cell_id: str, step: int | None, episodes: int, out: Path) -> str:
-    """Replay and draw `episodes` evaluation episodes of a cell's checkpoint; one summary line each."""
-    if episodes < 1:
+def _check_episodes(episodes: int | None) -> None:
+    if episodes is not None and episodes < 1:
         raise HarnessError(f"--episodes must be at least 1, got {episodes}")
-    recorded, maze, saved_step = replay(run_dir, cell_id, step, episodes)
+
+
+def rollouts_report(
+    run_dir: Path, cell_id: str, step: int | None, episodes: int, out: Path, acting: dict[str, Any] | None = None
+) -> str:
+    """Replay and draw `episodes` evaluation episodes of a cell's checkpoint (with the acting-only fields
+    `acting`, as `replay` has them); one summary line each."""
+    _check_episodes(episodes)
+    recorded, maze, saved_step = replay(run_dir, cell_id, step, episodes, acting)
     plot_episodes(recorded, maze, f"{cell_id} at step {saved_step}", out)
     lines = [ep.summary(maze) for ep in recorded]
     return "\n".join(
         [*lines, f"{sum(e.success_step is not None for e in recorded)}/{len(recorded)} succeeded; wrote {out}"]
     )
+
+
+def stalled(ep: Episode, limit: float) -> bool:
+    """Whether the episode's position std (its larger axis's) over its last STALL_WINDOW steps is below `limit`
+    (x-y units); an episode shorter than the window never stalls."""
+    return len(ep.xy) >= STALL_WINDOW and float(ep.xy[-STALL_WINDOW:].std(0).max()) < limit
+
+
+def wall_shares(failed: list[Episode], maze: Maze) -> dict[str, float]:
+    """Each target the failed episodes hold (in the order they report them): the share of those episodes'
+    steps whose target lies inside a wall."""
+    names = list(dict.fromkeys(name for ep in failed for name in ep.targets))
+    return {
+        name: float(np.concatenate([in_wall(ep.targets[name], maze) for ep in failed if name in ep.targets]).mean())
+        for name in names
+    }
+
+
+@dataclass(frozen=True)
+class CellSummary:
+    """One cell's replayed episodes aggregated; `in_wall` and `stalls` are None without a maze."""
+
+    cell_id: str
+    step: int
+    episodes: int
+    succeeded: int
+    failed_steps: int
+    in_wall: dict[str, float] | None
+    stalls: int | None
+
+
+def summarize(cell_id: str, step: int, episodes: list[Episode], maze: Maze | None, stall_cells: float) -> CellSummary:
+    """`episodes`' figures aggregated: successes, the failed episodes' steps, each target's share of those steps
+    in a wall (`wall_shares`), and the failures that stalled (`stalled` below `stall_cells` maze cells)."""
+    failed = [ep for ep in episodes if ep.success_step is None]
+    return CellSummary(
+        cell_id=cell_id,
+        step=step,
+        episodes=len(episodes),
+        succeeded=len(episodes) - len(failed),
+        failed_steps=sum(len(ep.xy) for ep in failed),
+        in_wall=None if maze is None else wall_shares(failed, maze),
+        stalls=None if maze is None else sum(stalled(ep, stall_cells * maze.unit) for ep in failed),
+    )
+
+
+def summary_table(summaries: list[CellSummary]) -> str:
+    """The Markdown table of `summaries`, one line per cell and a wall column per target any cell holds."""
+    names = list(dict.fromkeys(n for s in summaries for n in s.in_wall or {}))
+    out = ["| cell | step | succeeded | failed-episode steps | " + "".join(f"{n} in a wall | " for n in names)]
+    out[0] += "stalled failures |"
+    out.append("|---|---:|---:|---:|" + "---:|" * (len(names) + 1))
+    for s in summaries:
+        walls = ["–" if s.in_wall is None or n not in s.in_wall else f"{100 * s.in_wall[n]:.1f} %" for n in names]
+        stalls = "–" if s.stalls is None else f"{s.stalls}/{s.episodes - s.succeeded}"
+        cells = [s.cell_id, str(s.step), f"{s.succeeded}/{s.episodes}", str(s.failed_steps), *walls, stalls]
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
+def rollouts_summary(
+    run_dir: Path,
+    cell_ids: list[str],
+    step: int | None,
+    episodes: int | None = None,
+    stall_cells: float = STALL_CELLS,
+    acting: dict[str, Any] | None = None,
+) -> str:
+    """`summary_table` of each cell's checkpoint at `step` replayed on `episodes` evaluation episodes (None:
+    all its evaluation's), with the acting-only fields `acting` (`replay`)."""
+    _check_episodes(episodes)
+    if not stall_cells > 0:
+        raise HarnessError(f"--stall-cells must be above 0, got {stall_cells}")
+    summaries = []
+    for cell_id in cell_ids:
+        recorded, maze, saved_step = replay(run_dir, cell_id, step, episodes, acting)
+        summaries.append(summarize(cell_id, saved_step, recorded, maze, stall_cells))
+    return summary_table(summaries)
