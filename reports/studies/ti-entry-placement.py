@@ -1,6 +1,6 @@
 """Where the categorical TI's concrete g^TI lands for the region it should choose, by entry rule.
 
-Usage: .venv/bin/python reports/ti-entry-placement.py TASK [TASK ...] [--suite S] [--profile cpu] [--batches 8]
+Usage: .venv/bin/python reports/studies/ti-entry-placement.py TASK [TASK ...] [--suite S] [--profile cpu] [--batches 8]
 
 For RD-HRL's categorical head at the task's resolved config, it draws training batches with
 `rdhrl.sample` and takes the rows whose TI target s_z is a region entry (not the goal). For the

@@ -1,6 +1,6 @@
 """What a high-level head proposes on training data, against the data's own target.
 
-Usage: .venv/bin/python reports/reproduction-subgoals.py RUN_DIR CELL_ID [--head pi-h|ti]
+Usage: .venv/bin/python reports/studies/reproduction-subgoals.py RUN_DIR CELL_ID [--head pi-h|ti]
        [--goal-ahead 300] [--samples 5000]
 
 It takes states s_t of the cell's dataset whose trajectory goes on for at least `--goal-ahead` steps,

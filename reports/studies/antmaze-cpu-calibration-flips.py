@@ -5,8 +5,8 @@ whatever the subgoals were. Upside down = the torso's up axis points below the h
 (1 - 2 (qx^2 + qy^2) < 0 for the torso quaternion w, x, y, z).
 
 Usage:
-  .venv/bin/python reports/antmaze-cpu-calibration-flips.py RUN_DIR CELL [STEP]   # 10 episodes per task
-  .venv/bin/python reports/antmaze-cpu-calibration-flips.py --data TASK           # the cpu dataset
+  .venv/bin/python reports/studies/antmaze-cpu-calibration-flips.py RUN_DIR CELL [STEP]   # 10 episodes per task
+  .venv/bin/python reports/studies/antmaze-cpu-calibration-flips.py --data TASK           # the cpu dataset
 Checkpoints are not committed: re-run the cell's grid first (its command is in RUN_DIR/manifest.json).
 """
 
