@@ -32,6 +32,7 @@ from harness.train import load_checkpoint, make_policy
 
 STALL_WINDOW = 200  # steps over which a position std of ~0 means the agent is stuck
 STALL_CELLS = 0.5  # a stall: position std over the last STALL_WINDOW steps below this many maze cells
+AT_GOAL_CELLS = 0.1  # a target "is g" within this many maze cells of the episode's goal (x-y)
 
 
 @dataclass
@@ -285,6 +286,24 @@ def wall_shares(failed: list[Episode], maze: Maze) -> dict[str, float]:
     }
 
 
+def goal_shares(episodes: list[Episode], radius: float) -> dict[str, float]:
+    """Each target the episodes hold: the share of all their steps at which it lies within `radius` (x-y units) of
+    the episode's goal, i.e. the policy hands the goal itself to the level below."""
+    names = list(dict.fromkeys(name for ep in episodes for name in ep.targets))
+    return {
+        name: float(
+            np.concatenate(
+                [
+                    np.linalg.norm(ep.targets[name] - ep.goal_xy, axis=1) <= radius
+                    for ep in episodes
+                    if name in ep.targets
+                ]
+            ).mean()
+        )
+        for name in names
+    }
+
+
 @dataclass(frozen=True)
 class CellSummary:
     """One cell's replayed episodes aggregated; `in_wall` and `stalls` are None without a maze."""
@@ -296,11 +315,13 @@ class CellSummary:
     failed_steps: int
     in_wall: dict[str, float] | None
     stalls: int | None
+    at_goal: dict[str, float] | None = None
 
 
 def summarize(cell_id: str, step: int, episodes: list[Episode], maze: Maze | None, stall_cells: float) -> CellSummary:
     """`episodes`' figures aggregated: successes, the failed episodes' steps, each target's share of those steps
-    in a wall (`wall_shares`), and the failures that stalled (`stalled` below `stall_cells` maze cells)."""
+    in a wall (`wall_shares`), the failures that stalled (`stalled` below `stall_cells` maze cells), and each
+    target's share of all steps at the goal (`goal_shares`, within AT_GOAL_CELLS maze cells)."""
     failed = [ep for ep in episodes if ep.success_step is None]
     return CellSummary(
         cell_id=cell_id,
@@ -310,6 +331,7 @@ def summarize(cell_id: str, step: int, episodes: list[Episode], maze: Maze | Non
         failed_steps=sum(len(ep.xy) for ep in failed),
         in_wall=None if maze is None else wall_shares(failed, maze),
         stalls=None if maze is None else sum(stalled(ep, stall_cells * maze.unit) for ep in failed),
+        at_goal=None if maze is None else goal_shares(episodes, AT_GOAL_CELLS * maze.unit),
     )
 
 
@@ -317,14 +339,20 @@ def summary_table(summaries: list[CellSummary]) -> str:
     """The Markdown table of `summaries`, one line per cell and a wall column per target any cell holds."""
     names = list(dict.fromkeys(n for s in summaries for n in s.in_wall or {}))
     out = ["| cell | step | succeeded | failed-episode steps | " + "".join(f"{n} in a wall | " for n in names)]
-    out[0] += "stalled failures |"
-    out.append("|---|---:|---:|---:|" + "---:|" * (len(names) + 1))
+    out[0] += "stalled failures | " + "".join(f"{n} at g (all steps) | " for n in names)
+    out[0] = out[0].rstrip()
+    out.append("|---|---:|---:|---:|" + "---:|" * (2 * len(names) + 1))
     for s in summaries:
-        walls = ["–" if s.in_wall is None or n not in s.in_wall else f"{100 * s.in_wall[n]:.1f} %" for n in names]
+        walls = [_percent(s.in_wall, n) for n in names]
         stalls = "–" if s.stalls is None else f"{s.stalls}/{s.episodes - s.succeeded}"
-        cells = [s.cell_id, str(s.step), f"{s.succeeded}/{s.episodes}", str(s.failed_steps), *walls, stalls]
+        at_goal = [_percent(s.at_goal, n) for n in names]
+        cells = [s.cell_id, str(s.step), f"{s.succeeded}/{s.episodes}", str(s.failed_steps), *walls, stalls, *at_goal]
         out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out)
+
+
+def _percent(shares: dict[str, float] | None, name: str) -> str:
+    return "–" if shares is None or name not in shares else f"{100 * shares[name]:.1f} %"
 
 
 def rollouts_summary(

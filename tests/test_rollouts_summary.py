@@ -1,5 +1,6 @@
 """`harness rollouts --summary`: hand-made episodes in a hand-made maze, aggregated per cell (successes, failed
-steps, each target's share of them in a wall, stalled failures), and the command's one-line errors."""
+steps, each target's share of them in a wall, stalled failures, each target's share of all steps at the goal), and the
+command's one-line errors."""
 
 from __future__ import annotations
 
@@ -47,15 +48,18 @@ def test_summarize_aggregates_the_episodes_figures() -> None:
     assert (s.episodes, s.succeeded, s.failed_steps, s.stalls) == (4, 1, 750, 1)
     assert s.in_wall == {"g^TI": pytest.approx(150 / 600), "pi^h": 1.0}  # failed episodes' steps only
     assert summarize("cell", 1000, episodes(), MAZE, stall_cells=0.2).stalls == 0  # 0.8 x-y units: 1.0 is above
+    # at g (within 0.1 cells, 0.4 x-y units, of the goal (0, 0)), over every episode's steps: g^TI 150 + 300 of 700
+    assert s.at_goal == {"g^TI": pytest.approx(450 / 700), "pi^h": 0.0}
 
 
 def test_summary_table_has_a_wall_column_per_target_and_dashes_without_a_maze() -> None:
     table = summary_table([summarize("a", 1000, episodes(), MAZE, 0.5), summarize("b", 500, episodes()[:2], None, 0.5)])
     assert table.splitlines() == [
-        "| cell | step | succeeded | failed-episode steps | g^TI in a wall | pi^h in a wall | stalled failures |",
-        "|---|---:|---:|---:|---:|---:|---:|",
-        "| a | 1000 | 1/4 | 750 | 25.0 % | 100.0 % | 1/3 |",
-        "| b | 500 | 1/2 | 300 | – | – | – |",
+        "| cell | step | succeeded | failed-episode steps | g^TI in a wall | pi^h in a wall | stalled failures "
+        "| g^TI at g (all steps) | pi^h at g (all steps) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| a | 1000 | 1/4 | 750 | 25.0 % | 100.0 % | 1/3 | 64.3 % | 0.0 % |",
+        "| b | 500 | 1/2 | 300 | – | – | – | – | – |",
     ]
 
 
@@ -72,8 +76,8 @@ def test_the_command(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: py
     assert main(argv) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[2:] == [
-        "| a | 1000 | 1/4 | 750 | 25.0 % | 100.0 % | 1/3 |",
-        "| b | 1000 | 1/4 | 750 | 25.0 % | 100.0 % | 1/3 |",
+        "| a | 1000 | 1/4 | 750 | 25.0 % | 100.0 % | 1/3 | 64.3 % | 0.0 % |",
+        "| b | 1000 | 1/4 | 750 | 25.0 % | 100.0 % | 1/3 | 64.3 % | 0.0 % |",
     ]
     assert asked == [("a", None, None, {"ti_hold_steps": "5"}), ("b", None, None, {"ti_hold_steps": "5"})]
     for extra, message in (
