@@ -30,6 +30,7 @@ def _csv(text: str) -> list[str]:
 
 def cmd_list(args: argparse.Namespace) -> int:
     from harness import registry
+    from harness.suite import NamesDataSources
 
     if args.what == "algorithms":
         for name, algo in registry.algorithms().items():
@@ -47,7 +48,8 @@ def cmd_list(args: argparse.Namespace) -> int:
         return 0
     for suite in suites:
         for task in suite.tasks:
-            print(f"{suite.name:12s} {task}")
+            source = suite.data_source(task) if isinstance(suite, NamesDataSources) else ""
+            print(f"{suite.name:12s} {task:32s} {source}".rstrip())
     return 0
 
 

@@ -107,6 +107,15 @@ class ChoosesDefaultTasks(Protocol):
 
 
 @runtime_checkable
+class NamesDataSources(Protocol):
+    """A suite whose tasks' data come from different places (antmaze: D4RL's files, data made here by D4RL's
+    protocol, data made here by OGBench's), so that `harness list tasks` says which is which."""
+
+    def data_source(self, task: str) -> str:
+        """Where `task`'s data come from, in a few words."""
+
+
+@runtime_checkable
 class FetchesData(Protocol):
     """A suite that downloads its tasks' data where there is network (`harness data fetch TASK`)."""
 

@@ -391,6 +391,13 @@ class AntMazeSuite:
     def tasks(self) -> tuple[str, ...]:
         return all_tasks()
 
+    def data_source(self, task: str) -> str:
+        if D4RL_GEN.owns(task):
+            return "generated here by D4RL's protocol (not D4RL's file)"
+        if GENERATED.owns(task):
+            return "generated here by OGBench's protocol"
+        return "D4RL's file, placed by the user"
+
     @property
     def profiles(self) -> dict[str, Profile]:
         # cpu: 50k updates, evaluated every 10k on 5 tasks x 10 episodes: a HIQL cell of about 11

@@ -3,7 +3,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io
 from pathlib import Path
 
 import h5py
@@ -181,3 +183,17 @@ def test_data_info_counts_flipped_episodes_and_goals_reached() -> None:
     assert "flipped       0.333 of episodes, 0.167 of states" in text
     assert "goal reached  0.333 of episodes" in text
     assert "flipped" not in describe(dataclasses.replace(data, meta={}))
+
+
+def test_list_tasks_says_which_data_are_d4rls_and_which_are_made_here() -> None:
+    from harness.cli import main
+
+    lines = {}
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        assert main(["list", "tasks", "--suite", "antmaze"]) == 0
+    for line in out.getvalue().splitlines():
+        _, task, source = line.split(maxsplit=2)
+        lines[task] = source
+    assert lines["antmaze-ultra-diverse"] == "D4RL's file, placed by the user"
+    assert lines["antmaze-ultra-diverse-gen"] == "generated here by D4RL's protocol (not D4RL's file)"
+    assert lines["antmaze-large-navigate"] == "generated here by OGBench's protocol"
