@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates reports/reproduction-tables.md and reports/reproduction-figures/ (issue 14) from the
+# Regenerates reports/reproduction-tables.md and reports/reproduction-figures/ from the
 # committed rows under reports/runs/. Each table's run commands are in its provenance lines; a run
 # dir with no rows yet is left out. The rollout figures need checkpoints (not committed):
 # re-run a grid with its provenance command to make them.
@@ -25,6 +25,10 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
   echo
   $H report $MAIN --preset main --reference ogbench --curves --goals --costs --plots $FIG/main
   echo
+  echo "Where the main table's cells come from (\`reports/claims.py provenance\`, from each run dir's manifest records, each cell dated by the commits that wrote its rows): the revisions that trained them and whether they predate the HIQL-family target change f44500f, the machines (CPU, platform, numerical code paths), and the cells without a dataset fingerprint."
+  echo
+  .venv/bin/python reports/claims.py provenance $MAIN
+  echo
   echo "## Main table, each run scored by the mean over its evaluations (\`--mode mean\`)"
   echo
   echo "The same runs; the score is the learning curve's normalised area, which credits learning early."
@@ -38,17 +42,17 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
     echo
     echo "## manipspace: which goal conditions the agents make (final evaluations, replayed)"
     echo
-    echo 'From the records of `reports/manipspace-subtasks.py replay reports/runs/main-manipspace` (each finished cell; its replay gives its final row'"'"'s score). "needed": conditions unmet at the start; "made": those met at the end; "undone": met at the start, not at the end (means per episode).'
+    echo 'From the records of `reports/studies/manipspace_subtasks.py replay reports/runs/main-manipspace` (each finished cell; its replay gives its final row'"'"'s score). "needed": conditions unmet at the start; "made": those met at the end; "undone": met at the start, not at the end (means per episode).'
     echo
-    .venv/bin/python reports/manipspace-subtasks.py table
+    .venv/bin/python reports/studies/manipspace_subtasks.py table
   fi
   if [ -n "$(ls reports/manipspace-ti-projection/*.json 2>/dev/null)" ]; then
     echo
     echo "## manipspace: RD-HRL with its g^TI moved onto the nearest region entry (final evaluations, replayed)"
     echo
-    echo 'From the records of `reports/manipspace-ti-projection.py replay` (a diagnostic of the trained parameters, not an RD-HRL variant).'
+    echo 'From the records of `reports/studies/manipspace_ti_projection.py replay` (a diagnostic of the trained parameters, not an RD-HRL variant).'
     echo
-    .venv/bin/python reports/manipspace-ti-projection.py table
+    .venv/bin/python reports/studies/manipspace_ti_projection.py table
   fi
   VARIANTS=$(present manipspace-rdhrl-ti-project manipspace-rdhrl-direct-goal)
   if [ -n "$VARIANTS" ]; then

@@ -1,6 +1,6 @@
 """What RD-HRL's decision-level target g^TI is on a manipspace task, beside the data, and how much each agent moves.
 
-  nice -n 10 .venv/bin/python reports/manipspace-ti-targets.py reports/runs/main-manipspace \\
+  nice -n 10 .venv/bin/python reports/studies/manipspace_ti_targets.py reports/runs/main-manipspace \\
       scene-play__rdhrl__seed0 --step 200000 --episodes 50 --compare scene-play__hiql__seed0
 
 Replays the cell's evaluation episodes at `--step` (`harness.rollouts.replay`, every observation dim kept) and
@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 from sklearn.neighbors import NearestNeighbors
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 from harness.grid import git_revision  # noqa: E402
 from harness.registry import get_suite  # noqa: E402

@@ -1,7 +1,7 @@
 """Which sub-tasks the agents of a manipspace grid finish: every evaluation episode of each finished cell, replayed.
 
-  nice -n 10 .venv/bin/python reports/manipspace-subtasks.py replay reports/runs/main-manipspace
-  .venv/bin/python reports/manipspace-subtasks.py table
+  nice -n 10 .venv/bin/python reports/studies/manipspace_subtasks.py replay reports/runs/main-manipspace
+  .venv/bin/python reports/studies/manipspace_subtasks.py table
 
 `replay` replays each finished cell's final checkpoint on all its final evaluation's episodes (`harness rollouts`'
 replay: the evaluation's own env seeds and batch rows, in the suite's waves), checks that the replay's successes
@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 from harness.grid import git_revision  # noqa: E402
 from harness.registry import get_algorithm  # noqa: E402

@@ -1,15 +1,15 @@
 """Does RD-HRL fail on a manipspace task because g^TI is not a state the data holds? Its g^TI moved onto the data.
 
-  nice -n 10 .venv/bin/python reports/manipspace-ti-projection.py replay reports/runs/main-manipspace \\
+  nice -n 10 .venv/bin/python reports/studies/manipspace_ti_projection.py replay reports/runs/main-manipspace \\
       scene-play__rdhrl__seed0 --compare scene-play__hiql__seed0
-  .venv/bin/python reports/manipspace-ti-projection.py table
+  .venv/bin/python reports/studies/manipspace_ti_projection.py table
 
-`manipspace-ti-targets.py` finds the TI head's g^TI (a Gaussian mean) off the data. This replays the cell's final
+`manipspace_ti_targets.py` finds the TI head's g^TI (a Gaussian mean) off the data. This replays the cell's final
 evaluation episodes (`harness.rollouts.replay`: the evaluation's env seeds and batch rows) with every g^TI replaced,
 as it is planned, by the nearest region entry state of the data (the states TI is trained to predict, Eq. 10; each
 dim divided by its std over the entries): RD-HRL's acting-only `ti_project=nearest-entry`, on the trained
 parameters (`harness reevaluate ... --set rdhrl.ti_project=nearest-entry` gives the same agent's whole curve), and
-writes reports/manipspace-ti-projection/CELL-STEP.json in `manipspace-subtasks.py`'s record format. It prints,
+writes reports/manipspace-ti-projection/CELL-STEP.json in `manipspace_subtasks.py`'s record format. It prints,
 paired by episode (`harness.report.paired_comparison`: mean difference, 95 % CI, paired t-test p), success and the
 goal conditions made and undone of the projected agent minus the cell as it acted (its `manipspace-subtasks/`
 record) and minus each `--compare` cell's record. Checkpoints are not committed, so `replay` runs where the grid
@@ -20,15 +20,17 @@ and, where reports/runs/manipspace-rdhrl-ti-project has rows, the same compariso
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import sys
 from pathlib import Path
 
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
+import manipspace_subtasks as subtasks  # noqa: E402  (siblings in reports/studies/, the script's dir)
+import manipspace_ti_targets as targets  # noqa: E402
+
 from harness.report import final_scores, paired_comparison  # noqa: E402
 from harness.results import load_results  # noqa: E402
 from harness.rollouts import replay  # noqa: E402
@@ -42,17 +44,6 @@ REEVALUATED = RUNS / "manipspace-rdhrl-ti-project"  # harness reevaluate RUNS/ma
 VARIANT = "rdhrl[ti_project=nearest-entry]"
 
 
-def report_script(name: str):  # noqa: ANN201
-    """A sibling script of reports/ as a module (its file name has hyphens)."""
-    spec = importlib.util.spec_from_file_location(name.replace("-", "_"), ROOT / "reports" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-subtasks, targets = report_script("manipspace-subtasks"), report_script("manipspace-ti-targets")
-
-
 def replay_projected(run_dir: Path, cell_id: str) -> dict:
     """The cell's final evaluation episodes acted with the projected g^TI, as a `manipspace-subtasks` record."""
     row = subtasks.final_row(run_dir, cell_id)
@@ -63,7 +54,7 @@ def replay_projected(run_dir: Path, cell_id: str) -> dict:
 
 def paired_lines(projected: dict, other: dict, name: str) -> list[str]:
     """Projected minus `other`, paired by episode (the same evaluation episodes, in the same order;
-    `manipspace-ti-targets.py`'s `paired_by_episode`)."""
+    `manipspace_ti_targets.py`'s `paired_by_episode`)."""
     a, b = subtasks.episodes_frame([projected]), subtasks.episodes_frame([other])
     if list(a["eval_task"]) != list(b["eval_task"]):
         raise SystemExit(f"{other['cell_id']}'s record holds other episodes than the replay's")
