@@ -62,7 +62,8 @@ PAPER_TASKS = {  # our task's maze -> the paper's tasks of that maze (none: the 
     "antmaze-large": ("antmaze-large-diverse", "antmaze-large-play"),
 }
 PAPER_TEXT = {  # claims whose numbers the paper prints outside rdhrl_paper.json
-    "table11": "ultra-play 72.9 vs 60.3, 56.6; ultra-diverse 81.1 vs 64.3, 62.0 (threshold 3 vs 2, 1)",
+    "table11": "ultra-play 72.9 vs 60.3, 56.6; ultra-diverse 81.1 vs 64.3, 62.0 (its strictest ≥ 3 vs ≥ 2, ≥ 1;"
+    " this data's thresholds are one higher: `reproduction.md`, Sweeps)",
     "fig3": "ahead at every H (a figure; no numbers printed)",
 }
 
