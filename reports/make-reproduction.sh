@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates reports/reproduction-tables.md and reports/reproduction-figures/ (issue 14) from the
+# Regenerates reports/reproduction-tables.md and reports/reproduction-figures/ from the
 # committed rows under reports/runs/. Each table's run commands are in its provenance lines; a run
 # dir with no rows yet is left out. The rollout figures need checkpoints (not committed):
 # re-run a grid with its provenance command to make them.
@@ -24,6 +24,10 @@ ABLATION_TASKS=${ABLATION_TASKS:-pointmaze-medium-stitch,pointmaze-large-stitch}
   echo "## Main table"
   echo
   $H report $MAIN --preset main --reference ogbench --curves --goals --costs --plots $FIG/main
+  echo
+  echo "Where the main table's cells come from (\`reports/claims.py provenance\`, from each run dir's manifest records, each cell dated by the commits that wrote its rows): the revisions that trained them and whether they predate the HIQL-family target change f44500f, the machines (CPU, platform, numerical code paths), and the cells without a dataset fingerprint."
+  echo
+  .venv/bin/python reports/claims.py provenance $MAIN
   echo
   echo "## Main table, each run scored by the mean over its evaluations (\`--mode mean\`)"
   echo
