@@ -16,7 +16,7 @@ from harness.data.dataset import file_digest, fingerprint
 from harness.data.loaders import load_ogbench_npz
 from suites import ant_expert, locomaze
 from suites import antmaze as A
-from tests.test_grid import harness
+from tests.helpers import harness
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning", "ignore::DeprecationWarning")
 

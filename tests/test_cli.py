@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.test_grid import harness
+from tests.helpers import harness
 
 
 def test_list_shows_every_builtin_with_a_description() -> None:

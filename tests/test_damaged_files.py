@@ -20,7 +20,7 @@ import pytest
 from harness.cli import main
 from harness.errors import HarnessError
 from harness.results import ResultsStore
-from tests.test_grid import SMOKE
+from tests.helpers import SMOKE
 
 TASK = "pointmaze-medium-navigate"
 CELL = f"{TASK}__gcbc__seed0"

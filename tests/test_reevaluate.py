@@ -17,7 +17,7 @@ import pytest
 from harness.results import ResultsStore
 from harness.rollouts import replay
 from harness.train import load_checkpoint, make_policy
-from tests.test_grid import harness
+from tests.helpers import harness
 
 BASE = "pointmaze-medium-navigate__rdhrl__ti_head-categorical,ti_hold_steps-5__seed0"
 VARIANT = "pointmaze-medium-navigate__rdhrl__ti_head-categorical,ti_hold_steps-0__seed0"

@@ -19,7 +19,7 @@ from harness.errors import HarnessError
 from harness.registry import papers
 from harness.report import ReportOptions
 from harness.results import Cell, ResultsStore, Row, load_failures, load_results
-from tests.test_grid import harness
+from tests.helpers import harness
 
 GOLDEN = Path(__file__).parent / "golden"
 MEDIUM, ULTRA = "pointmaze-medium-navigate", "pointmaze-ultra-stitch"

@@ -16,7 +16,7 @@ from harness.plugin import REQUIRED_PROFILES
 from harness.registry import algorithms
 from harness.report import ReportOptions
 from harness.results import Cell, ResultsStore, Row
-from tests.test_grid import ROOT, harness
+from tests.helpers import ROOT, harness
 from tests.test_report import MEDIUM, build_store
 
 # The example plugin, unpackaged: its source folder on PYTHONPATH, registered through HARNESS_PLUGINS (it needs
