@@ -512,7 +512,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="pool cells of one task and column trained on different data (different dataset fingerprints)",
     )
-    rep.add_argument("--rows", default="task", choices=["task", "algo"])
+    rep.add_argument(
+        "--rows", default="task", choices=["task", "algo"], help="one row per task (the default) or per algorithm"
+    )
     rep.add_argument(
         "--reference", help="published columns: 'paper' (the preset's paper) or a registered paper (e.g. ogbench)"
     )
