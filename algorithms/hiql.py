@@ -142,13 +142,16 @@ def value_loss(
     obs, goals = pairs((batch["next_observations"], goals), (batch["observations"], goals))
     target = with_online_phi(target_params, value_params)
     target_v = value.apply(target, obs, goals)  # one call for both target evaluations
-    next_v1, next_v2 = target_v[0, :b], target_v[1, :b]
-    v_t = target_v[:, b:].mean(0)
+    next_v1_t, next_v2_t = target_v[0, :b], target_v[1, :b]  # V_target(s', g), each head
+    v_t = target_v[:, b:].mean(0)  # V_target(s, g), the heads' mean
     discount_mask = discount * batch["masks"]
-    adv = batch["rewards"] + discount_mask * jnp.minimum(next_v1, next_v2) - v_t
+    q = batch["rewards"] + discount_mask * jnp.minimum(next_v1_t, next_v2_t)
+    adv = q - v_t
     v1, v2 = value.apply(value_params, batch["observations"], batch["value_goals"])
-    loss1 = expectile_loss(adv, batch["rewards"] + discount_mask * next_v1 - v1, expectile).mean()
-    loss2 = expectile_loss(adv, batch["rewards"] + discount_mask * next_v2 - v2, expectile).mean()
+    q1 = batch["rewards"] + discount_mask * next_v1_t
+    loss1 = expectile_loss(adv, q1 - v1, expectile).mean()
+    q2 = batch["rewards"] + discount_mask * next_v2_t
+    loss2 = expectile_loss(adv, q2 - v2, expectile).mean()
     return loss1 + loss2, {"value_loss": loss1 + loss2, "v_mean": (v1 + v2).mean() / 2, "adv_mean": adv.mean()}
 
 
@@ -180,8 +183,11 @@ def advantages(
     stacked = pairs(
         (obs, low_goals), (batch["next_observations"], low_goals), (obs, high_goals), (high_targets, high_goals)
     )
-    v = goal_values(value, jax.lax.stop_gradient(value_params), *stacked)
-    return v[b : 2 * b] - v[:b], v[3 * b :] - v[2 * b : 3 * b]
+    values = goal_values(value, jax.lax.stop_gradient(value_params), *stacked)
+    low_nv, low_v = values[b : 2 * b], values[:b]  # V(s_{t+1}, s_{t+H}), V(s_t, s_{t+H})
+    low_adv = low_nv - low_v
+    high_nv, high_v = values[3 * b :], values[2 * b : 3 * b]  # V(s_{t+H}, g), V(s_t, g)
+    return low_adv, high_nv - high_v
 
 
 def actor_losses(

@@ -18,7 +18,7 @@ import numpy as np
 from harness.data.dataset import GoalDataset
 from harness.data.samplers import device_tables
 from harness.errors import HarnessError
-from harness.evaluate import Evaluator
+from harness.evaluate import Evaluation, Evaluator, Policy
 from harness.plugin import Algorithm, Prepared, Spec
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore, Row
@@ -163,6 +163,67 @@ def save_evaluation(store: ResultsStore, row: Row, state: Any, key: jax.Array) -
     save_checkpoint(store.checkpoint_path(row.cell), state, key, row.step)
 
 
+class Stopwatch:
+    """Where a cell's time goes (reports/benchmarks.md), in seconds per phase: setup = program, evaluator and
+    state construction; train includes compiling (or loading from the cache) the update program; eval; save =
+    rows and checkpoints (a row carries the figures up to the evaluation before it)."""
+
+    def __init__(self) -> None:
+        self.started = self.clock = time.time()
+        self.totals = dict.fromkeys(("setup", "train", "eval", "save"), 0.0)
+
+    def lap(self, phase: str) -> None:
+        """Add the time since the last lap (or the start) to `phase`."""
+        now = time.time()
+        self.totals[phase] += now - self.clock
+        self.clock = now
+
+    def elapsed(self) -> float:
+        return time.time() - self.started
+
+
+def log_resumed(store: ResultsStore, cells: Sequence[Cell], step: int, node: str) -> None:
+    """A resumed cell's log says from where, and on which node (nothing for a fresh start, `step` 0)."""
+    if not step:
+        return
+    for cell in cells:
+        with open(store.log_path(cell), "a") as log:
+            log.write(f"resumed from its step-{step} checkpoint on {node}\n")
+
+
+def evaluate_at(evaluator: Evaluator, index: int, policy: Policy, seeds: Sequence[int]) -> list[Evaluation]:
+    """`evaluator`'s evaluation number `index` of `seeds` (its env seeds and keys are the index-th evaluation's,
+    whatever it evaluated before): a resumed cell gets the episodes it would have got running through."""
+    evaluator.count = index
+    return evaluator.evaluate(policy, seeds)
+
+
+def seed_row(
+    cell: Cell,
+    step: int,
+    result: Evaluation,
+    metrics: dict[str, float],
+    budget: Budget,
+    watch: Stopwatch,
+    carried: tuple[dict[str, float], float],
+    node: str,
+) -> Row:
+    """One seed's row at an evaluation; its times carry on from `carried` (a resumed seed's (phase times, wall
+    time) at its checkpoint, `ResultsStore.row_times`), so a row holds the cell's whole cost."""
+    times, wall = carried
+    return Row(
+        cell,
+        step,
+        result.score,
+        final=step == budget.train_steps,
+        per_task=result.per_task,
+        metrics=metrics,
+        wall_time_s=watch.elapsed() + wall,
+        timing={k: v + times.get(k, 0.0) for k, v in watch.totals.items()},
+        node=node,
+    )
+
+
 def run_group(
     cells: Sequence[Cell], store: ResultsStore, dataset: GoalDataset, prepared: Prepared, budget: Budget
 ) -> None:
@@ -172,7 +233,7 @@ def run_group(
     failed and dropped, the others go on. Never raises: a failure marks the seeds still running."""
     live = list(cells)
     try:
-        started = time.time()
+        watch = Stopwatch()
         enable_compilation_cache()
         algo, config, grouped = get_algorithm(cells[0].algo), resolve_config(cells[0]), len(cells) > 1
         trainer = Trainer(
@@ -182,46 +243,26 @@ def run_group(
         spec = Spec(dataset.obs_dim, dataset.action_dim, prepared.info)
         state, key, step = start_state(store, cells, algo, spec, config, grouped)
         node = node_name()
-        if step:  # a resumed cell's log says from where, and on which node
-            for cell in cells:
-                with open(store.log_path(cell), "a") as log:
-                    log.write(f"resumed from its step-{step} checkpoint on {node}\n")
-        # Where a cell's time goes (reports/benchmarks.md): setup = program, evaluator and state
-        # construction; train includes compiling (or loading from the cache) the update program;
-        # save = rows and checkpoints (a row carries the figures up to the evaluation before it).
-        timing, clock = {"setup": time.time() - started, "train": 0.0, "eval": 0.0, "save": 0.0}, time.time()
-        # resumed: each seed's times carry on from its row at the checkpoint, so a row holds the cell's whole cost
+        log_resumed(store, cells, step, node)
+        watch.lap("setup")
         carried = {c.cell_id: store.row_times(c, step) if step else ({}, 0.0) for c in cells}
         last: dict[str, dict[str, Any]] = {}
-        for eval_step in [s for s in budget.eval_steps() if s > step]:
+        for index, eval_step in enumerate(budget.eval_steps()):
+            if eval_step <= step:  # a resumed group's evaluations before its checkpoint are done
+                continue
             state, key, metrics, diverged = trainer.run_seeds(state, key, step, eval_step - step)
-            timing["train"], clock = timing["train"] + time.time() - clock, time.time()
+            watch.lap("train")
             live, state, key, kept = drop_diverged(store, live, diverged, state, key, grouped)
             if not live:
                 return
-            step, evaluator.count = eval_step, budget.eval_steps().index(eval_step)  # same env seeds when resumed
-            results = evaluator.evaluate(
-                make_policy(algo, state, len(live) if grouped else None), [c.seed for c in live]
-            )
-            timing["eval"], clock = timing["eval"] + time.time() - clock, time.time()
+            step, policy = eval_step, make_policy(algo, state, len(live) if grouped else None)
+            results = evaluate_at(evaluator, index, policy, [c.seed for c in live])
+            watch.lap("eval")
             for cell, i, result, one in zip(live, kept, results, seed_states(state, key, grouped)):
-                save_evaluation(
-                    store,
-                    Row(
-                        cell,
-                        step,
-                        result.score,
-                        final=step == budget.train_steps,
-                        per_task=result.per_task,
-                        metrics=metrics[i],
-                        wall_time_s=time.time() - started + carried[cell.cell_id][1],
-                        timing={k: v + carried[cell.cell_id][0].get(k, 0.0) for k, v in timing.items()},
-                        node=node,
-                    ),
-                    *one,
-                )
+                row = seed_row(cell, step, result, metrics[i], budget, watch, carried[cell.cell_id], node)
+                save_evaluation(store, row, *one)
                 last[cell.cell_id] = {"step": step, "score": result.score}
-            timing["save"], clock = timing["save"] + time.time() - clock, time.time()
+            watch.lap("save")
         for cell in live:
             store.mark_done(cell, last.get(cell.cell_id, {}))
     except Exception as exc:  # the grid goes on; the reason and traceback are kept

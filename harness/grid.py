@@ -22,7 +22,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import MISSING, asdict, dataclass, replace
 from dataclasses import fields as dataclass_fields
@@ -32,7 +32,7 @@ from typing import Any
 
 from harness.cell import Budget, budget_for, prepare, resolve_config, run_group
 from harness.cost import Plan, load_rates, size_factor, slots_for
-from harness.data.dataset import fingerprint
+from harness.data.dataset import GoalDataset, fingerprint
 from harness.environment import lock_status, made_with_text, numerics
 from harness.errors import HarnessError
 from harness.hold import hold_run_dir
@@ -423,6 +423,97 @@ def run_grid(cells: Sequence[Cell], configs: Mapping[str, Any], opts: GridOption
             return _drive(cells, configs, todo, store, opts, argv)
 
 
+@dataclass(frozen=True)
+class RunPlan:
+    """What a driver runs, settled before anything is submitted: each cell's budget, the seed groups the
+    unfinished cells run in (up to `group_size` seeds each, and why that many) and the run's record."""
+
+    budgets: dict[str, Budget]
+    group_size: int
+    why: str
+    groups: list[list[Cell]]
+    record: dict[str, Any]
+
+
+def cell_budgets(cells: Sequence[Cell], opts: GridOptions) -> dict[str, Budget]:
+    """Each cell's budget by cell id: its profile's, with `--steps`, `--eval-every` and `--eval-episodes` over it."""
+    return {c.cell_id: budget_for(c, opts.train_steps, opts.eval_every, opts.eval_episodes) for c in cells}
+
+
+def run_plan(
+    cells: Sequence[Cell], configs: Mapping[str, Any], todo: Sequence[Cell], opts: GridOptions, argv: Sequence[str]
+) -> RunPlan:
+    """The plan of a grid whose unfinished cells are `todo`; its record is the manifest (`manifest`) with K, the
+    seed group size (numbers match across K to rounding)."""
+    size, why = seed_group_size(opts.seed_group, opts.gpus, len({c.seed for c in cells}))
+    budgets = cell_budgets(cells, opts)
+    record = {**manifest(cells, configs, budgets, argv), "seed_group": size}
+    return RunPlan(budgets, size, why, seed_groups(todo, size), record)
+
+
+def grid_line(plan: RunPlan, cells: Sequence[Cell], todo: Sequence[Cell]) -> str:
+    """The driver's line on what it runs, after the price."""
+    runs = f"{len(cells)} cells, {len(todo)} to run in {len(plan.groups)} Ray tasks"
+    return f"grid: {runs}; seed groups of up to {plan.group_size} ({plan.why})"
+
+
+def retry_limit(retries: int, node_lost: bool) -> int:
+    """How many times a group is resubmitted: `--retries`, and `NODE_LOSS_RETRIES` more where its node died."""
+    return retries + (NODE_LOSS_RETRIES if node_lost else 0)
+
+
+def share_inputs(
+    todo: Sequence[Cell], configs: Mapping[str, Any], local: Mapping[str, GoalDataset], put: Callable[[Any], Any]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """What the unfinished cells train on, through `put` (Ray's object store): each task's dataset by task, and
+    each cell's `prepare` result by cell id, made once per distinct `prepare_key`."""
+    datasets = {task: put(data) for task, data in local.items()}
+    made: dict[str, Any] = {}
+    prepared = {}
+    for c in todo:
+        key = prepare_key(c.task, get_algorithm(c.algo), configs[c.cell_id])
+        if key not in made:
+            made[key] = put(prepare(get_algorithm(c.algo), local[c.task], configs[c.cell_id]))
+        prepared[c.cell_id] = made[key]
+    return datasets, prepared
+
+
+def collect(ref: Any, group: list[Cell], store: ResultsStore) -> tuple[list[Cell], bool]:
+    """A finished group task's unfinished cells, and whether it was lost with its node. A task whose worker
+    crashed (e.g. killed for memory) or whose node died marks its unfinished cells failed."""
+    import ray
+
+    try:
+        return ray.get(ref), False
+    except Exception as exc:
+        failed = [c for c in group if not store.is_done(c)]
+        for c in failed:
+            store.mark_failed(c, f"worker died: {type(exc).__name__}", {"error_type": type(exc).__name__})
+        return failed, isinstance(exc, ray.exceptions.NodeDiedError)
+
+
+def submit_and_retry(
+    groups: Sequence[list[Cell]],
+    submit: Callable[[list[Cell]], Any],
+    store: ResultsStore,
+    retries: int,
+    refresh: Callable[[list[Cell]], None],
+) -> None:
+    """Submit every group, then, as each task ends, resubmit its unfinished cells up to `retry_limit` times;
+    `refresh` is shown the cells still running about once a second."""
+    import ray
+
+    pending = {submit(g): (g, 0) for g in groups}
+    while pending:
+        ready, _ = ray.wait(list(pending), timeout=1.0)
+        refresh([c for g, _ in pending.values() for c in g])
+        for ref in ready:
+            group, attempt = pending.pop(ref)
+            failed, lost = collect(ref, group, store)
+            if failed and attempt < retry_limit(retries, lost):
+                pending[submit(failed)] = (failed, attempt + 1)
+
+
 def _drive(
     cells: Sequence[Cell],
     configs: Mapping[str, Any],
@@ -431,60 +522,31 @@ def _drive(
     opts: GridOptions,
     argv: Sequence[str],
 ) -> int:
+    """`run_grid`'s body, with Ray up: the plan and its checks, the price, the record, then the groups."""
     import ray
 
     from harness.progress import GridProgress
 
-    size, why = seed_group_size(opts.seed_group, opts.gpus, len({c.seed for c in cells}))
-    budgets = {c.cell_id: budget_for(c, opts.train_steps, opts.eval_every, opts.eval_episodes) for c in cells}
-    record = {**manifest(cells, configs, budgets, argv), "seed_group": size}  # K: numbers match across K to rounding
-    check_resumable(store, record, configs)
+    plan = run_plan(cells, configs, todo, opts, argv)
+    check_resumable(store, plan.record, configs)
     if todo and opts.memory_gb > 0:
         check_memory_fits(opts.memory_gb, ray.nodes())
-    groups = seed_groups(todo, size)
-    plan = plan_for(todo, configs, budgets, opts, ray.cluster_resources() if todo else {})
-    for line in plan.lines(opts.gpus, store.root):
+    cost = plan_for(todo, configs, plan.budgets, opts, ray.cluster_resources() if todo else {})
+    for line in [*cost.lines(opts.gpus, store.root), grid_line(plan, cells, todo)]:
         print(line, file=sys.stderr, flush=True)
-    print(
-        f"grid: {len(cells)} cells, {len(todo)} to run in {len(groups)} Ray tasks; seed groups of up to {size} ({why})",
-        file=sys.stderr,
-        flush=True,
-    )
     local = {c.task: get_suite(c.suite).dataset(c.task, c.profile) for c in todo}  # once per task
-    record = with_data(record, cells, {task: fingerprint(data) for task, data in local.items()})
+    record = with_data(plan.record, cells, {task: fingerprint(data) for task, data in local.items()})
     check_same_data(store, record)
     store.write_manifest(record)
-    view = GridProgress(store, cells, quiet=opts.quiet, plan=plan)
-    if not todo:
-        view.finish()
-        return 0
-    datasets = {task: ray.put(data) for task, data in local.items()}
-    keys = {c.cell_id: prepare_key(c.task, get_algorithm(c.algo), configs[c.cell_id]) for c in todo}
-    prepared: dict[str, Any] = {}
-    for c in todo:  # once per distinct (task, prepare, fields it reads)
-        if keys[c.cell_id] not in prepared:
-            prepared[keys[c.cell_id]] = ray.put(prepare(get_algorithm(c.algo), local[c.task], configs[c.cell_id]))
-    remote = ray.remote(**task_options(opts))(_group_task)
+    view = GridProgress(store, cells, quiet=opts.quiet, plan=cost)
+    if todo:
+        datasets, prepared = share_inputs(todo, configs, local, ray.put)
+        remote = ray.remote(**task_options(opts))(_group_task)
 
-    def submit(group: list[Cell]) -> Any:
-        c = group[0]
-        return remote.remote(group, str(opts.out), datasets[c.task], prepared[keys[c.cell_id]], budgets[c.cell_id])
+        def submit(group: list[Cell]) -> Any:
+            c = group[0]
+            return remote.remote(group, str(opts.out), datasets[c.task], prepared[c.cell_id], plan.budgets[c.cell_id])
 
-    pending = {submit(g): (g, 0) for g in groups}
-    while pending:
-        ready, _ = ray.wait(list(pending), timeout=1.0)
-        view.refresh(running=[c for g, _ in pending.values() for c in g])
-        for ref in ready:
-            group, attempt = pending.pop(ref)
-            lost = False
-            try:
-                failed = ray.get(ref)
-            except Exception as exc:  # worker crashed (e.g. killed for memory), or its node died
-                lost = isinstance(exc, ray.exceptions.NodeDiedError)
-                failed = [c for c in group if not store.is_done(c)]
-                for c in failed:
-                    store.mark_failed(c, f"worker died: {type(exc).__name__}", {"error_type": type(exc).__name__})
-            if failed and attempt < opts.retries + (NODE_LOSS_RETRIES if lost else 0):
-                pending[submit(failed)] = (failed, attempt + 1)
+        submit_and_retry(plan.groups, submit, store, opts.retries, view.refresh)
     view.finish()
     return 1 if any(not store.is_done(c) for c in cells) else 0

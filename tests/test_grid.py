@@ -19,33 +19,9 @@ import pytest
 from harness import grid
 from harness.errors import HarnessError
 from harness.results import load_failures, load_results
+from tests.helpers import ROOT, SMOKE, harness
 
 TASKS = "pointmaze-medium-navigate,pointmaze-medium-stitch"
-SMOKE = [
-    "--suite",
-    "pointmaze",
-    "--profile",
-    "smoke",
-    "--steps",
-    "200",
-    "--eval-every",
-    "100",
-    "--eval-episodes",
-    "1",
-    "--quiet",
-]
-ROOT = Path(__file__).resolve().parent.parent
-
-
-def harness(*args: str, env: dict | None = None, timeout: float = 600) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "harness.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env={**os.environ, **(env or {})},
-        cwd=ROOT,
-    )
 
 
 def rows_of(out: Path) -> dict[str, bytes]:
@@ -326,20 +302,33 @@ def test_diverged_cells_and_seeds_fail_alone_and_the_others_finish(tmp_path: Pat
     [
         (["--suite", "nosuch", "--algos", "gcbc"], "unknown suite 'nosuch'; valid choices: "),
         (["--suite", "pointmaze", "--algos", "nosuch"], "unknown algorithm 'nosuch'; valid choices: "),
-        (["--suite", "pointmaze", "--algos", "gcbc", "--tasks", "pointmaze-tiny-navigate"], "unknown task"),
+        (["--suite", "pointmaze", "--algos", "gcbc", "--tasks", "pointmaze-nosuch-navigate"], "unknown task"),
         (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.lr"], "malformed --set"),
         (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.nosuch=1"], "gcbc has no config field 'nosuch'"),
         (["--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.batch_size=big"], "bad value 'big'"),
         (["--suite", "pointmaze", "--algos", "gcbc", "--memory", "-1"], "--memory -1: the memory a cell reserves"),
     ],
 )
-def test_bad_input_is_one_clear_line(args: list[str], expected: str, tmp_path: Path) -> None:
-    proc = harness("run", *args, "--out", str(tmp_path / "x"))
-    assert proc.returncode != 0
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and expected in lines[0], proc.stderr
-    assert "Traceback" not in proc.stderr
+def test_bad_input_is_one_clear_line(
+    args: list[str], expected: str, tmp_path: Path, session_home: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """In this process (`harness.cli.main`, what the command runs; the test below runs one case as a process)."""
+    from harness.cli import main
+
+    assert main(["run", *args, "--out", str(tmp_path / "x")]) == 2
+    stderr = capsys.readouterr().err
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and expected in lines[0], stderr
     assert not (tmp_path / "x").exists()  # nothing written, and a hold taken before a config error released
+
+
+def test_a_bad_input_is_one_line_from_the_harness_process(tmp_path: Path) -> None:
+    """The command itself: exit status 2, one line on stderr (no traceback, nothing printed at import)."""
+    out = tmp_path / "x"
+    proc = harness("run", "--suite", "pointmaze", "--algos", "gcbc", "--set", "gcbc.nosuch=1", "--out", str(out))
+    line = _one_line(proc)  # and no traceback
+    assert proc.returncode == 2 and line.startswith("harness: error: gcbc has no config field 'nosuch'"), line
+    assert not out.exists()
 
 
 def test_a_reservation_no_node_can_hold_is_refused_before_any_cell_waits_on_it() -> None:
@@ -420,3 +409,32 @@ def test_git_revision_is_dirty_for_code_not_for_reports(tmp_path: Path) -> None:
     assert grid.git_revision(tmp_path) == clean
     (tmp_path / "code.py").write_text("a = 2\n")
     assert grid.git_revision(tmp_path) == clean + "-dirty"
+
+
+def test_the_run_plan_groups_the_unfinished_cells_and_records_k(monkeypatch: pytest.MonkeyPatch) -> None:
+    """`run_plan`: each cell's budget (the flags over its profile's), seed groups of --seed-group formed from the
+    unfinished cells only, K in the record; `grid_line` says so; `share_inputs` makes one `prepare` for cells
+    whose prepare reads the same fields (an lr sweep; another n_clusters makes another) and puts each task's
+    dataset once. (The record's manifest is the smoke grid's tests'.)"""
+    sets = ["rdhrl.lr=1e-4,3e-4", "rdhrl.n_clusters=10,20"]
+    cells = grid.expand_cells("pointmaze", ["pointmaze-medium-navigate"], ["rdhrl"], [0, 1, 2], "smoke", sets)
+    todo = [c for c in cells if (c.seed, dict(c.overrides)["lr"]) != (0, "1e-4")]  # two cells finished
+    configs = grid.resolve_configs(cells)
+    opts = grid.GridOptions(out=Path("."), seed_group=2, train_steps=300, eval_every=150)
+    monkeypatch.setattr(grid, "manifest", lambda cells, configs, budgets, argv: {"cells": dict.fromkeys(budgets)})
+    plan = grid.run_plan(cells, configs, todo, opts, ["run"])
+    assert set(plan.budgets) == {c.cell_id for c in cells}
+    assert {(b.train_steps, b.eval_every) for b in plan.budgets.values()} == {(300, 150)}
+    assert [[c.seed for c in g] for g in plan.groups] == [[1, 2], [1, 2], [0, 1], [2], [0, 1], [2]]
+    assert plan.record["seed_group"] == 2 and set(plan.record["cells"]) == {c.cell_id for c in cells}
+    line = "grid: 12 cells, 10 to run in 6 Ray tasks; seed groups of up to 2 (--seed-group)"
+    assert grid.grid_line(plan, cells, todo) == line
+    monkeypatch.setattr(grid, "prepare", lambda algo, data, config: ("prepared", config.n_clusters))
+    puts: list[object] = []
+    datasets, prepared = grid.share_inputs(todo, configs, {c.task: "data" for c in todo}, puts.append)
+    assert puts == ["data", ("prepared", 10), ("prepared", 20)] and len(prepared) == len(todo)
+
+
+def test_a_group_is_resubmitted_retries_times_and_more_after_a_lost_node() -> None:
+    assert grid.retry_limit(0, node_lost=False) == 0 and grid.retry_limit(2, node_lost=False) == 2
+    assert grid.retry_limit(2, node_lost=True) == 2 + grid.NODE_LOSS_RETRIES
