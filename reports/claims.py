@@ -116,6 +116,9 @@ def claims() -> list[Claim]:
     ablation.append(_pairs("table2", ("rdhrl-tre", "RD-HRL-TRE"), hiql, ABLATION, True))  # "on most tasks"
     ablation += [_pairs("table7", rdhrl, ti, ABLATION, True), _pairs("table7", ti, hiql, ABLATION, True)]
     ablation[-1] = replace(ablation[-1], claim="RD-HRL-TI level with HIQL")
+    ti_every = ("rdhrl-ti[te_starts=every-state]", "RD-HRL-TI")  # TE trained from every state (rdhrl-fidelity2.md)
+    every = _pairs("table7", ti_every, hiql, (f"{RUNS}/fidelity2-ti",), True)
+    ablation.append(replace(every, claim="RD-HRL-TI level with HIQL (TE at every state)"))
     n60 = ("rdhrl[n_clusters=60]", "N = 60")
     sweeps = [_pairs("table8", n60, (f"rdhrl[n_clusters={n}]", f"N = {n}"), (f"{RUNS}/sweep-n-clusters",), True)
               for n in (10, 20, 40, 100)]  # fmt: skip
