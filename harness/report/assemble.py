@@ -246,6 +246,74 @@ def curve_grids(rows: pd.DataFrame, algos: Sequence[str], names: Mapping[str, st
     ]
 
 
+def _report_rows(dirs: Iterable[Path | str | RunSource], opts: ReportOptions) -> tuple[list[RunSource], pd.DataFrame]:
+    """The run sources and their rows (of `opts.tasks` only), checked before anything is scored: the reference
+    paper is known (before any result is read), there are rows, and they log `opts.metrics`."""
+    if opts.reference not in (None, "paper"):
+        reference_source(opts.preset, opts.reference)
+    sources = [run_source(d) for d in dirs]
+    rows = load_results(sources)
+    if rows.empty:
+        raise HarnessError(f"no results in {', '.join(map(str, sources))}: no evaluation row written yet")
+    rows = rows if opts.tasks is None else only_tasks(rows, opts.tasks)
+    check_metrics(rows, opts.metrics)
+    return sources, rows
+
+
+def _report_failures(sources: Sequence[RunSource], tasks: Sequence[str] | None) -> pd.DataFrame:
+    """The sources' failed cells, of `tasks` only where given (a failed cell of another task is no row here)."""
+    failures = load_failures(sources)
+    return failures if tasks is None or failures.empty else failures[failures["task"].isin(tasks)]
+
+
+def _selected_scores(scores: pd.DataFrame, algos: Sequence[str], preset: str) -> pd.DataFrame:
+    """The scores of the table's algorithms; none is a HarnessError naming what the results hold."""
+    selected = scores[scores["algo"].isin(algos)]
+    if selected.empty:
+        raise HarnessError(
+            f"preset {preset!r} shows {', '.join(algos)} but the results hold "
+            f"{', '.join(sorted(scores['algo'].unique()))}; choose another --preset"
+        )
+    return selected
+
+
+def _summary(
+    selected: pd.DataFrame, failures: pd.DataFrame, algos: Sequence[str], preset_name: str, opts: ReportOptions
+) -> tuple[pd.DataFrame, str]:
+    """The summary table and its caption, with the published columns of `opts.reference` where asked."""
+    cols_axis = "algo" if opts.rows_axis == "task" else "task"
+    table = summary_table(selected, opts.rows_axis, cols_axis, failures=failures, algos=algos)
+    caption = report_caption(selected, opts.mode, int(table["n_expected"].max().max()))
+    if opts.reference is None:
+        return table, caption
+    table = add_reference(table, preset_name, opts.reference)
+    return table, caption + " " + reference_caption(preset_name, table, opts.reference)
+
+
+def _extra_grids(rows: pd.DataFrame, algos: Sequence[str], opts: ReportOptions) -> list[Grid]:
+    """The tables asked for beside the summary: training metrics, curves, goals, costs."""
+    names = opts.names
+    grids = [metrics_grid(rows, algos, opts.metrics, names)] if opts.metrics else []
+    grids += curve_grids(rows, algos, names) if opts.curves else []
+    grids += goal_grids(rows, algos, names) if opts.goals else []
+    return grids + ([cost_grid(rows, algos, names)] if opts.costs else [])
+
+
+def _document(
+    table: pd.DataFrame,
+    caption: str,
+    grids: Sequence[Grid],
+    written: Sequence[Path],
+    sources: Sequence[RunSource],
+    opts: ReportOptions,
+) -> str:
+    """The Markdown or LaTeX report: the summary table, the other tables, the figures written, provenance lines."""
+    parts = [render_table(table, caption, opts.fmt, opts.names), *(render_grid(g, opts.fmt) for g in grids)]
+    parts += [comment("Plots: " + ", ".join(map(str, written)), opts.fmt) + "\n"] if written else []
+    parts += [comment(line, opts.fmt) + "\n" for line in provenance(sources)]
+    return "\n".join(parts)
+
+
 def render_report(dirs: Iterable[Path | str | RunSource], options: ReportOptions | None = None) -> str:
     """The report of run dirs (`harness.results.run_source`: DIR or DIR:ALGO,ALGO) as `options` say
     (default: `ReportOptions()`): the table of the preset's columns (`_table_algos`), with published columns
@@ -253,49 +321,22 @@ def render_report(dirs: Iterable[Path | str | RunSource], options: ReportOptions
     figures to `options.plots_dir` when given; provenance lines last. Raises HarnessError for no results, an
     unknown preset, reference, task or algorithm."""
     opts = options or ReportOptions()
-    if opts.reference not in (None, "paper"):
-        reference_source(opts.preset, opts.reference)  # an unknown paper fails before any result is read
-    dirs = [run_source(d) for d in dirs]
-    rows = load_results(dirs)
-    if rows.empty:
-        raise HarnessError(f"no results in {', '.join(map(str, dirs))}: no evaluation row written yet")
-    if opts.tasks is not None:
-        rows = only_tasks(rows, opts.tasks)
-    check_metrics(rows, opts.metrics)
-    failures, scores = load_failures(dirs), final_scores(rows, opts.mode)
-    if opts.tasks is not None and not failures.empty:  # a failed cell of another task is no row of this report
-        failures = failures[failures["task"].isin(opts.tasks)]
+    sources, rows = _report_rows(dirs, opts)
+    scores, failures = final_scores(rows, opts.mode), _report_failures(sources, opts.tasks)
     preset_name, chosen, algos = _table_algos(opts.preset, scores, opts.algos, opts.tasks)
-    selected = scores[scores["algo"].isin(algos)]
-    if selected.empty:
-        raise HarnessError(
-            f"preset {opts.preset!r} shows {', '.join(algos)} but the results hold "
-            f"{', '.join(sorted(scores['algo'].unique()))}; choose another --preset"
-        )
+    selected, shown = _selected_scores(scores, algos, opts.preset), rows[rows["algo"].isin(algos)]
     if not opts.allow_mixed_data:
-        check_same_data(rows[rows["algo"].isin(algos)], data_by_cell(dirs))
-    cols_axis = "algo" if opts.rows_axis == "task" else "task"
-    table = summary_table(selected, opts.rows_axis, cols_axis, failures=failures, algos=algos)
-    caption = report_caption(selected, opts.mode, int(table["n_expected"].max().max()))
-    if opts.reference is not None:
-        table = add_reference(table, preset_name, opts.reference)
-        caption += " " + reference_caption(preset_name, table, opts.reference)
-    keys = measured_keys(task_rows(table)["mean"].columns)
+        check_same_data(shown, data_by_cell(sources))
+    table, caption = _summary(selected, failures, algos, preset_name, opts)
     clean = drop_failed(selected, failures)
-    names, want_stats = opts.names, opts.stats and opts.fmt != "csv"
-    grids, intervals = stats_grids(clean, keys, chosen.comparison, names, opts.reps) if want_stats else ([], None)
-    if opts.fmt != "csv":
-        grids += [metrics_grid(rows, algos, opts.metrics, names)] if opts.metrics else []
-        grids += curve_grids(rows, algos, names) if opts.curves else []
-        grids += goal_grids(rows, algos, names) if opts.goals else []
-        grids += [cost_grid(rows, algos, names)] if opts.costs else []
-    written = _plots(opts, chosen, rows[rows["algo"].isin(algos)], table, intervals, clean, algos)
-    if opts.fmt == "csv":
+    if opts.fmt == "csv":  # the table only: no statistics, no other tables
+        _plots(opts, chosen, shown, table, None, clean, algos)
         return to_csv(table)
-    parts = [render_table(table, caption, opts.fmt, names), *(render_grid(g, opts.fmt) for g in grids)]
-    parts += [comment("Plots: " + ", ".join(map(str, written)), opts.fmt) + "\n"] if written else []
-    parts += [comment(line, opts.fmt) + "\n" for line in provenance(dirs)]
-    return "\n".join(parts)
+    keys = measured_keys(task_rows(table)["mean"].columns)
+    grids, intervals = stats_grids(clean, keys, chosen.comparison, opts.names, opts.reps) if opts.stats else ([], None)
+    grids += _extra_grids(rows, algos, opts)
+    written = _plots(opts, chosen, shown, table, intervals, clean, algos)
+    return _document(table, caption, grids, written, sources, opts)
 
 
 def _plots(
