@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 RATES_PATH = Path(__file__).with_name("cost_rates.json")
 REFERENCE_SIZE = 128 * 2 * 256 * 256  # the cpu profile's: batch 128, value and actor nets 2×256
 # Time per update grows as (batch × hidden weights)^0.85, not linearly: bigger matrices run nearer the
-# device's peak. From reports/benchmarks.md (issue 13): 15× the cpu profile's size (batch 256, 3×512)
+# device's peak. From reports/benchmarks.md ("Cost model"): 15× the cpu profile's size (batch 256, 3×512)
 # took 9.9× its time per update (138.7 against 14.0 updates/s); log 9.9 / log 15 = 0.85.
 SIZE_EXPONENT = 0.85
 BEYOND_ONE_MACHINE_H = 24.0  # a grid longer than this on one machine is a cluster's job

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates reports/claims.md (issue 55): each claim of the paper that the committed rows under reports/runs/
+# Regenerates reports/claims.md: each claim of the paper that the committed rows under reports/runs/
 # test, the paper's numbers beside the harness's, paired by seed (reports/claims.py), and writes its summary
 # between the <!-- claims:start --> and <!-- claims:end --> lines of reports/reproduction.md and README.md
 # (a file without them is left alone). tests/test_claims.py checks the committed files are current.

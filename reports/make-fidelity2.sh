@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates reports/rdhrl-fidelity2-tables.md (issue 53) from the committed rows: RD-HRL-TI with TE trained at
+# Regenerates reports/rdhrl-fidelity2-tables.md from the committed rows: RD-HRL-TI with TE trained at
 # region entries only (te_starts=entries, the code default) and at every state (te_starts=every-state), beside
 # HIQL, on pointmaze-large-stitch and pointmaze-medium-stitch, seeds paired by seed id, every cell in one run dir
 # (reports/runs/fidelity2-ti, one machine, one revision); then TE's and V's error against the data's own

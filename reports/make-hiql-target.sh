@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates reports/hiql-target-tables.md (issue 27): HIQL with the old target value (its own
+# Regenerates reports/hiql-target-tables.md: HIQL with the old target value (its own
 # Polyak-averaged phi, averaged after the step) against HIQL with OGBench's (online phi, averaged
 # before the step), 5 seeds each, from the committed rows. Old seeds 0-2 are the main table's
 # (main-pointmaze, main-antmaze-medium); old seeds 3-4 and all new seeds ran for this comparison.

@@ -2,7 +2,7 @@
 # Regenerates reports/manipspace-cpu-calibration-tables.md from the committed rows of the manipspace cpu
 # calibration runs: HIQL, one seed, cpu settings, --steps 300000 --eval-every 25000, on scene-play
 # (reports/runs/manipspace-cpu-calibration) and puzzle-3x3-play (reports/runs/manipspace-cpu-calibration-puzzle),
-# and the two record runs of scene-play (-v2836 to 150k on other data; stop 41's to 125k). Each run's
+# and the two record runs of scene-play (the Intel Xeon of 2026-12-17 and -18, platform ...-v2836, to 150k on other data; the run started 2026-12-22 at 6cbdd2a, to 125k). Each run's
 # provenance line (command, git revision, versions, data fingerprint, every resume) comes with its table.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,18 +1,18 @@
 #!/usr/bin/env bash
-# Regenerates reports/ti-decision-tables.md (issue 28): HIQL, RD-HRL with the residual TI head and
+# Regenerates reports/ti-decision-tables.md: HIQL, RD-HRL with the residual TI head and
 # RD-HRL with the categorical TI head (a choice among transition regions, placed at the chosen region's
 # data entry nearest the agent), on the long tasks, seeds paired by seed id. Reads committed rows only;
 # cells still running or not yet run are counted or absent. HIQL on pointmaze-large-navigate is
 # hiql-target-new-pointmaze's 5 seeds (b18fb08): its seed 0, re-run in ti-decision-pointmaze-large at
 # 812b68e, gave the same rows bit for bit (every field but wall_time_s), and the re-run counts once.
-# antmaze-large-navigate: every cell from ti-decision-antmaze-large-seeds, each run from step 0 on one machine (-v4990 or -v5701,
+# antmaze-large-navigate: every cell from ti-decision-antmaze-large-seeds, each run from step 0 on one machine (the Intel Xeons of 2026-12-21 to 24, platforms ...-v4990 or ...-v5701,
 # whose rows agree bit for bit where both ran a cell; the manifest's resume records name each cell's host).
 # The older cells (ti-decision-antmaze-large: HIQL seed 0 finished, categorical seed 0 to 175k, HIQL seed 1 to 50k;
 # -residual: residual seed 0 to 125k) ran on another machine and stay committed as a record only: residual seed 0's
 # 25k row, re-run here at the same revision on the same data and batches, differs in its float training metrics
 # (te_loss 86.3779 against 86.3777) and in its score (14 against 26), so a cell's rows reproduce bit for bit on one
 # machine but not across these two (see ti-decision.md), and HIQL seed 0 is run again here.
-# antmaze-medium-stitch: HIQL and both heads from ti-decision-antmaze-medium-stitch (812b68e, machine -v5701).
+# antmaze-medium-stitch: HIQL and both heads from ti-decision-antmaze-medium-stitch (812b68e, the Intel Xeon of 2026-12-22 to 24, platform ...-v5701).
 # pointmaze-large-stitch is read from its own run dir (today's data); ti-decision-pointmaze-large's stitch cells
 # trained on the data of 2026-12-18 and stay there as a record only (`@pointmaze-large-navigate`).
 # "categorical (reached 1.0)" is the categorical cells reevaluated with ti_reached_distance=1.0 (an acting-only

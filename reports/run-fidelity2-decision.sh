@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The decision grid of issue 53 on pointmaze-large-stitch (cpu profile, 50k updates, 5 seeds), run seed pair by
+# The decision grid of rdhrl-fidelity2.md (section 2) on pointmaze-large-stitch (cpu profile, 50k updates, 5 seeds), run seed pair by
 # seed pair so that a stop leaves whole pairs: RD-HRL with TE at region entries (today's default) and at every
 # state (the residual head with the new TE), and HIQL seeds 3-4 (seeds 0-2 are fidelity2-ti's, same machine kind).
 # CODE=DIR runs the code of another checkout (a git worktree at a fixed commit, so that edits in this one do not
