@@ -8,7 +8,7 @@ For RD-HRL's categorical head at the task's resolved config, it draws training b
 region's entry in the data nearest s_t in the cluster features) and `rdhrl.medoid_entry` (the
 region's one representative entry), and prints, in the maze plane: the mean distance of each from
 s_z, from s_t, and the share of each inside a wall cell. No training: it measures the placement
-rule alone, given the right region. TRE runs with the task's settings (as `harness data regions`).
+rule alone, given the right region. TRE runs with the task's settings (as `harness data view`).
 """
 
 from __future__ import annotations
