@@ -319,6 +319,19 @@ def test_provenance_names_the_numerics_the_data_were_made_under_and_the_cells_ra
     assert "Linux-x, 2 CPUs (numpy_simd X86_V4, openblas SkylakeX, XLA_FLAGS --xla_cpu_max_isa=AVX2);" in text
 
 
+def test_provenance_names_paths_relative_to_the_working_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A run started with an absolute --out under the working directory reads relative in the provenance."""
+    run = trained_on(tmp_path / "a", MEDIUM, "hiql", [0], "blake2b:" + "1" * 32)
+    manifest = json.loads((run / "manifest.json").read_text())
+    manifest["command"] = f"harness run --suite pointmaze --out {tmp_path}/runs/x"
+    (run / "manifest.json").write_text(json.dumps(manifest))
+    monkeypatch.chdir(tmp_path)
+    text = report.render_report([run], ReportOptions(stats=False))
+    assert "`harness run --suite pointmaze --out runs/x`" in text and str(tmp_path) + "/runs" not in text
+
+
 def test_ogbench_reference_adds_its_published_columns(tmp_path: Path) -> None:
     """--reference ogbench: OGBench's 1M-update numbers beside any preset, for the algorithms it reports."""
     scores = {("pointmaze-large-stitch", a): [10.0, 20.0] for a in ("gcbc", "hiql", "rdhrl")}

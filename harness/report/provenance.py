@@ -66,11 +66,17 @@ def _provenance_line(d: RunSource, m: dict[str, Any], resumed: bool) -> str:
     )
     machine = m.get("machine", {})
     return (
-        f"{'Resumed' if resumed else 'Run'} {d}: `{m.get('command', '?')}` at git "
+        f"{'Resumed' if resumed else 'Run'} {d}: `{_relative(m.get('command', '?'))}` at git "
         f"{m.get('git_revision', '?')}, started {m.get('started', '?')}; {versions}; "
         f"{machine.get('platform', '?')}, {machine.get('cpus', '?')} CPUs{_code_paths(machine)}"
         f"{_packages(m.get('lock', {}))}{_data(m)}."
     )
+
+
+def _relative(command: str) -> str:
+    """`command` with the working directory's absolute paths made relative to it (a run started with
+    `--out /home/me/repo/runs/x` reads `--out runs/x` from the repository), so no table names one machine's paths."""
+    return command.replace(f"{Path.cwd()}/", "")
 
 
 def _code_paths(machine: Mapping[str, Any]) -> str:
