@@ -445,7 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--summary",
         action="store_true",
         help="draw nothing: one Markdown line per cell of its episodes aggregated (succeeded, failed-episode steps, "
-        "the share of those steps with each target in a wall, stalled failures)",
+        "the share of those steps with each target in a wall, stalled failures, each target's share of steps at g)",
     )
     ro.add_argument(
         "--stall-cells",
