@@ -12,6 +12,7 @@ evaluation episodes at that step (same env seeds), so a figure shows exactly wha
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -276,32 +277,25 @@ def stalled(ep: Episode, limit: float) -> bool:
     return len(ep.xy) >= STALL_WINDOW and float(ep.xy[-STALL_WINDOW:].std(0).max()) < limit
 
 
-def wall_shares(failed: list[Episode], maze: Maze) -> dict[str, float]:
-    """Each target the failed episodes hold (in the order they report them): the share of those episodes'
-    steps whose target lies inside a wall."""
-    names = list(dict.fromkeys(name for ep in failed for name in ep.targets))
+def target_shares(episodes: list[Episode], flag: Callable[[Episode, np.ndarray], np.ndarray]) -> dict[str, float]:
+    """Each target the episodes hold (in the order they report them): the share of those episodes' steps at
+    which `flag(episode, the target's (T, 2) positions)` holds."""
+    names = list(dict.fromkeys(name for ep in episodes for name in ep.targets))
     return {
-        name: float(np.concatenate([in_wall(ep.targets[name], maze) for ep in failed if name in ep.targets]).mean())
+        name: float(np.concatenate([flag(ep, ep.targets[name]) for ep in episodes if name in ep.targets]).mean())
         for name in names
     }
+
+
+def wall_shares(failed: list[Episode], maze: Maze) -> dict[str, float]:
+    """Each target's share of the failed episodes' steps inside a wall."""
+    return target_shares(failed, lambda _, t: in_wall(t, maze))
 
 
 def goal_shares(episodes: list[Episode], radius: float) -> dict[str, float]:
-    """Each target the episodes hold: the share of all their steps at which it lies within `radius` (x-y units) of
-    the episode's goal, i.e. the policy hands the goal itself to the level below."""
-    names = list(dict.fromkeys(name for ep in episodes for name in ep.targets))
-    return {
-        name: float(
-            np.concatenate(
-                [
-                    np.linalg.norm(ep.targets[name] - ep.goal_xy, axis=1) <= radius
-                    for ep in episodes
-                    if name in ep.targets
-                ]
-            ).mean()
-        )
-        for name in names
-    }
+    """Each target's share of all the episodes' steps within `radius` (x-y units) of the episode's goal, i.e. the
+    policy hands the goal itself to the level below."""
+    return target_shares(episodes, lambda ep, t: np.linalg.norm(t - ep.goal_xy, axis=1) <= radius)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
+from harness.data.views import episode_any, upside_down
 from harness.evaluate import episode_seed, rollout_steps
 from harness.registry import get_algorithm, get_suite
 from harness.results import ResultsStore
@@ -24,10 +25,6 @@ from harness.train import make_policy
 
 EPISODES_PER_TASK = 10
 SEED = 7  # env seeds apart from the grid's own evaluations
-
-
-def upside_down(quaternions: np.ndarray) -> np.ndarray:
-    return 1.0 - 2.0 * (quaternions[:, 1] ** 2 + quaternions[:, 2] ** 2) < 0.0
 
 
 def evaluation_flips(run_dir: Path, cell_id: str, step: int | None) -> str:
@@ -51,9 +48,7 @@ def evaluation_flips(run_dir: Path, cell_id: str, step: int | None) -> str:
 def dataset_flips(task: str) -> str:
     data = get_suite("antmaze").dataset(task, "cpu")
     flipped = upside_down(np.asarray(data.observations)[:, 3:7])  # obs: xy, z, torso quaternion, ...
-    ends = np.flatnonzero(data.episode_ends)
-    starts = np.r_[0, ends[:-1] + 1]
-    episodes = np.array([flipped[s : e + 1].any() for s, e in zip(starts, ends)])
+    episodes = episode_any(flipped, np.asarray(data.episode_ends, dtype=bool))
     return f"{task} (cpu data): states upside down {flipped.mean():.3f}; episodes with a flip {episodes.mean():.3f}"
 
 
