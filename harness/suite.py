@@ -10,6 +10,8 @@ asks `isinstance(suite, Capability)` whether a suite has one (they are runtime-c
   FetchesData          `fetch(task)`: `harness data fetch` downloads the task's data
   TrainsExperts        `experts`, `train_expert(...)`: `harness data expert NAME` retrains a data-collection
                        controller the suite generates its data with
+  StandsInForPublished `published_task(task)`: the published task whose protocol a task's data made here
+                       follow (antmaze's *-gen: D4RL's), so `--reference` sets that task's number beside it
   ReportsSubTasks      `sub_tasks(env)`: which of the goal's conditions hold (`harness rollouts` lists them)
   CapsEvalEnvs         `eval_env_cap`: a cell's evaluator holds at most this many envs at once (large envs)
   maze metadata        not a member: a suite whose tasks are mazes puts `harness.data.maze.Maze(...).as_meta()`
@@ -113,6 +115,16 @@ class NamesDataSources(Protocol):
 
     def data_source(self, task: str) -> str:
         """Where `task`'s data come from, in a few words."""
+
+
+@runtime_checkable
+class StandsInForPublished(Protocol):
+    """A suite with tasks whose data are made here by a published task's protocol where the published file
+    cannot be had (antmaze's *-gen: D4RL's antmaze-*-diverse/play), so that `harness report --reference`
+    sets the published task's number beside such a row, and its caption says the data are not the file."""
+
+    def published_task(self, task: str) -> str | None:
+        """The published task `task`'s data stand in for; None for a task of its own."""
 
 
 @runtime_checkable

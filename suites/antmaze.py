@@ -398,14 +398,19 @@ class AntMazeSuite:
             return "generated here by OGBench's protocol"
         return "D4RL's file, placed by the user"
 
+    def published_task(self, task: str) -> str | None:
+        return D4RL_GEN.d4rl_task(task) if D4RL_GEN.owns(task) else None
+
     @property
     def profiles(self) -> dict[str, Profile]:
         # cpu: 50k updates, evaluated every 10k on 5 tasks x 10 episodes: a HIQL cell of about 11
         # minutes alone on this project's 2-core reference machine. The larger mazes get 200k (every 25k):
         # HIQL stays at 0-8 % on antmaze-large up to 125k updates and leaves the floor only after
         # (measured, with the learning curves against OGBench's 1M-update numbers, in
-        # reports/antmaze-cpu-calibration.md); giant and ultra are not calibrated and get large's.
-        larger = GENERATED.beyond_medium(200_000, 25_000)
+        # reports/antmaze-cpu-calibration.md); giant and ultra are not calibrated and get large's. The *-gen
+        # tasks of the large and ultra mazes (D4RL's protocol) get large's too: the maze is the same, the data
+        # are not (reports/antmaze-d4rl-protocol.md says what is calibrated on them).
+        larger = {**GENERATED.beyond_medium(200_000, 25_000), **D4RL_GEN.beyond_medium(200_000, 25_000)}
         cpu = Profile("cpu", train_steps=50_000, eval_every=10_000, eval_episodes=10, task_budgets=larger)
         return {**paper_scale_profiles(), "cpu": cpu}
 

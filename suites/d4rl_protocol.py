@@ -410,6 +410,10 @@ class GeneratedD4RL:
     def owns(self, task: str) -> bool:
         return task in self._index()
 
+    def beyond_medium(self, train_steps: int, eval_every: int) -> dict[str, tuple[int, int]]:
+        """`Profile.task_budgets` giving every task of the mazes larger than medium this budget."""
+        return locomaze.budgets_beyond_medium(self._index(), train_steps, eval_every)
+
     def parse(self, task: str) -> tuple[str, str]:
         """(maze, kind) of `task`."""
         if not self.owns(task):

@@ -344,6 +344,14 @@ class LocoMazeEvalEnv:
 # ---------------------------------------------------------------- a family of generated tasks
 
 
+def budgets_beyond_medium(
+    index: dict[str, tuple[str, str]], train_steps: int, eval_every: int
+) -> dict[str, tuple[int, int]]:
+    """`Profile.task_budgets` giving this budget to every task of `index` (task -> (maze, kind)) whose maze is
+    larger than medium."""
+    return {t: (train_steps, eval_every) for t, (maze, _) in index.items() if maze != "medium"}
+
+
 @dataclass(frozen=True)
 class GeneratedMazes:
     """The generated tasks `{prefix}-{maze}-{kind}` of one locomotion agent in every declared maze (MAZES, read
@@ -372,7 +380,7 @@ class GeneratedMazes:
 
     def beyond_medium(self, train_steps: int, eval_every: int) -> dict[str, tuple[int, int]]:
         """`Profile.task_budgets` giving every task of the mazes larger than medium this budget."""
-        return {t: (train_steps, eval_every) for t, (maze, _) in self._index().items() if maze != "medium"}
+        return budgets_beyond_medium(self._index(), train_steps, eval_every)
 
     def parse(self, task: str) -> tuple[str, str]:
         """(maze, kind) of `task`."""

@@ -35,13 +35,15 @@ SCORES: dict[tuple[str, str], list[float | None]] = {
 }
 
 
-def build_store(root: Path, scores: dict[tuple[str, str], list[float | None]] = SCORES) -> Path:
+def build_store(
+    root: Path, scores: dict[tuple[str, str], list[float | None]] = SCORES, suite: str = "pointmaze"
+) -> Path:
     """A run dir: per cell an evaluation at step 500 (half the final score) and the final one at 1000."""
     store = ResultsStore(root)
     store.write_manifest({"command": "harness run (test)"})
     for (task, algo), values in scores.items():
         for seed, value in enumerate(values):
-            cell = Cell("pointmaze", task, algo, seed, "smoke")
+            cell = Cell(suite, task, algo, seed, "smoke")
             if value is None:
                 store.write_row(Row(cell, 500, 99.0, False))  # a partial evaluation that must never count
                 store.mark_failed(cell, "loss became NaN", {"step": 600, "attempt": 1})
@@ -187,6 +189,26 @@ def test_published_columns_are_labelled_and_never_bolded(tmp_path: Path) -> None
     assert "| – | – |" in markdown
     transposed = report.add_reference(report.summary_table(scores_of(tmp_path / "run"), "algo", "task"), "main")
     assert list(transposed.index) == ["hiql", "rdhrl", "hiql (published)", "rdhrl (published)"]
+
+
+def test_generated_stand_ins_get_the_published_tasks_number_and_say_so(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """antmaze-*-gen rows (D4RL's protocol, data made here) get the paper's number on the D4RL task they stand
+    in for, and the caption names each such row with its published task; an OGBench-protocol row gets none."""
+    monkeypatch.chdir(tmp_path)
+    scores = {
+        (t, a): [10.0, 20.0] for t in ("antmaze-ultra-play-gen", "antmaze-large-navigate") for a in ("hiql", "rdhrl")
+    }
+    run = build_store(Path("run"), scores, suite="antmaze")
+    selected = scores_of(run)
+    assert report.stand_ins(selected) == {"antmaze-ultra-play-gen": "antmaze-ultra-play"}
+    table = report.add_reference(report.summary_table(selected), "main", "paper", report.stand_ins(selected))
+    assert table.loc["antmaze-ultra-play-gen", ("mean", "rdhrl (published)")] == 72.9
+    assert np.isnan(table.loc["antmaze-large-navigate", ("mean", "rdhrl (published)")])
+    text = report.render_report([run], ReportOptions(reference="paper", stats=False))
+    assert "Rows antmaze-ultra-play-gen (antmaze-ultra-play): the published number is the paper's" in text
+    assert "| antmaze-ultra-play-gen | **15.0 ± 7.1** | **15.0 ± 7.1** | 39.2 ± 14.8 | 72.9 ± 5.1 |" in text
 
 
 def test_reference_on_tasks_the_paper_lacks_says_so(run_dir: Path) -> None:

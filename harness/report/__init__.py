@@ -47,7 +47,7 @@ from harness.report.columns import (
 )
 from harness.report.plots import plot_aggregate, plot_learning_curves, plot_per_task_bars, plot_sweep
 from harness.report.provenance import check_same_data, data_by_cell, provenance
-from harness.report.reference import add_reference, reference_caption
+from harness.report.reference import add_reference, reference_caption, stand_ins
 from harness.report.render import Grid, report_caption, to_csv, to_latex, to_markdown
 from harness.report.scores import BOLD_FRACTION, bold_mask, drop_failed, failed_seeds, final_scores, summary_table
 from harness.report.stats import (
@@ -91,6 +91,7 @@ __all__ = [
     "probability_of_improvement",
     "provenance",
     "reference_caption",
+    "stand_ins",
     "render_report",
     "report_caption",
     "score_matrices",

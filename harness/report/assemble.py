@@ -26,7 +26,7 @@ from harness.report.columns import (
 )
 from harness.report.plots import plot_aggregate, plot_learning_curves, plot_per_task_bars, plot_sweep
 from harness.report.provenance import check_same_data, data_by_cell, provenance
-from harness.report.reference import add_reference, reference_caption, reference_source
+from harness.report.reference import add_reference, reference_caption, reference_source, stand_ins
 from harness.report.render import Grid, comment, render_grid, render_table, report_caption, to_csv
 from harness.report.scores import drop_failed, final_scores, summary_table, task_rows
 from harness.report.stats import stats_grids
@@ -286,8 +286,9 @@ def _summary(
     caption = report_caption(selected, opts.mode, int(table["n_expected"].max().max()))
     if opts.reference is None:
         return table, caption
-    table = add_reference(table, preset_name, opts.reference)
-    return table, caption + " " + reference_caption(preset_name, table, opts.reference)
+    stand_in = stand_ins(selected)
+    table = add_reference(table, preset_name, opts.reference, stand_in)
+    return table, caption + " " + reference_caption(preset_name, table, opts.reference, stand_in)
 
 
 def _extra_grids(rows: pd.DataFrame, algos: Sequence[str], opts: ReportOptions) -> list[Grid]:

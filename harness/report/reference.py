@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 import pandas as pd
 
 from harness.errors import HarnessError
 from harness.paper import Paper, find_preset
-from harness.registry import papers
+from harness.registry import papers, suites
 from harness.report.columns import (
     DISPLAY_NAMES,
     PUBLISHED,
@@ -21,6 +21,7 @@ from harness.report.columns import (
     split_key,
 )
 from harness.report.scores import task_rows, transpose_table
+from harness.suite import StandsInForPublished
 
 
 def _paper_task(task: str, paper_tasks: Iterable[str]) -> str | None:
@@ -28,6 +29,18 @@ def _paper_task(task: str, paper_tasks: Iterable[str]) -> str | None:
     and "env-task-v2" -> "env-task"); None if the paper does not report it."""
     name = re.sub(r"-v\d+$", "", task.lower().replace("/", "-")).removeprefix("d4rl-")
     return {t.lower(): t for t in paper_tasks}.get(name)
+
+
+def stand_ins(scores: pd.DataFrame) -> dict[str, str]:
+    """Our task -> the published task its data stand in for (`harness.suite.StandsInForPublished`), for the
+    tasks of `scores` (a `final_scores` frame: its suite and task columns) whose registered suite says so."""
+    registered, found = suites(), {}
+    for suite_name, task in scores[["suite", "task"]].drop_duplicates().itertuples(index=False):
+        suite = registered.get(suite_name)
+        published = suite.published_task(task) if isinstance(suite, StandsInForPublished) else None
+        if published is not None:
+            found[task] = published
+    return found
 
 
 def _paper_column(key: str, paper: Paper) -> str | None:
@@ -58,32 +71,34 @@ def reference_source(preset: str, reference: str = "paper") -> tuple[Paper, tupl
 
 
 def _published(
-    key: str, paper: Paper, tables: Iterable[str], tasks: Iterable[str]
+    key: str, paper: Paper, tables: Iterable[str], tasks: Iterable[str], stand_in: Mapping[str, str]
 ) -> dict[str, dict[str, float | None]]:
     column, found = _paper_column(key, paper), {}
     for table in tables:
         scores = paper.reference["tables"][table]["scores"].get(column, {})
         for task in tasks:
-            entry = scores.get(_paper_task(task, scores) or "")
+            entry = scores.get(_paper_task(stand_in.get(task, task), scores) or "")
             if entry is not None and task not in found:
                 found[task] = entry
     return found
 
 
-def add_reference(table: pd.DataFrame, preset: str, reference: str = "paper") -> pd.DataFrame:
+def add_reference(
+    table: pd.DataFrame, preset: str, reference: str = "paper", stand_in: Mapping[str, str] | None = None
+) -> pd.DataFrame:
     """Append published numbers as "X (published)" columns, for the measured columns they report.
 
     Numbers come from `reference_source(preset, reference)`'s tables (for "paper": `Preset.tables`), first
-    match per task; tasks the paper does not
-    report stay NaN, and a column the paper never reports for these tasks is not added. Published cells
+    match per task; a task in `stand_in` (`stand_ins`) gets its published task's number. Tasks the paper does
+    not report stay NaN, and a column the paper never reports for these tasks is not added. Published cells
     have n = n_expected = NaN (never marked) and are not part of bolding.
     """
     if table.index.name == "algo":
-        return transpose_table(add_reference(transpose_table(table), preset, reference))
+        return transpose_table(add_reference(transpose_table(table), preset, reference, stand_in))
     paper, tables = reference_source(preset, reference)
     added: dict[tuple[str, str], pd.Series] = {}
     for key in measured_keys(table["mean"].columns):
-        found = _published(key, paper, tables, table.index)
+        found = _published(key, paper, tables, table.index, stand_in or {})
         if not found:
             continue
         cells = {stat: pd.Series(np.nan, index=table.index) for stat in STATS}
@@ -99,13 +114,26 @@ def add_reference(table: pd.DataFrame, preset: str, reference: str = "paper") ->
     return out.reindex(columns=pd.MultiIndex.from_product([STATS, keys], names=table.columns.names))
 
 
-def reference_caption(preset: str, table: pd.DataFrame, reference: str = "paper") -> str:
-    """The caption sentence for the published columns `add_reference` added (or did not)."""
+def reference_caption(
+    preset: str, table: pd.DataFrame, reference: str = "paper", stand_in: Mapping[str, str] | None = None
+) -> str:
+    """The caption sentence for the published columns `add_reference` added (or did not), naming the rows
+    whose published number is that of the task their data stand in for."""
     paper, tables = reference_source(preset, reference)
-    if not any(k.endswith(PUBLISHED) for k in task_rows(table)["mean"].columns):
+    rows = task_rows(table)
+    published = [k for k in rows["mean"].columns if k.endswith(PUBLISHED)]
+    if not published:
         return f"The {paper.title} reports none of these tasks for these columns, so no published column is shown."
     numbered = ", ".join(t.replace("table", "Table ") for t in tables if re.fullmatch(r"table\d+", t))
-    return (
+    caption = (
         f"Published columns: {paper.title}{f' ({numbered})' if numbered else ''}, mean ± std as printed; they are "
         "not bolded and do not count in the task's maximum."
     )
+    stand_in, shown = stand_in or {}, rows["mean"][published].notna().any(axis=1)
+    stood = [f"{task} ({stand_in[task]})" for task in rows.index if task in stand_in and shown[task]]
+    if stood:
+        caption += (
+            f" Rows {', '.join(stood)}: the published number is the paper's on the task in brackets, on its own "
+            "file; these rows' data are made here by that task's protocol, so the two are separate measurements."
+        )
+    return caption
