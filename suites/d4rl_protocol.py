@@ -79,7 +79,7 @@ import numpy as np
 from harness.data.dataset import GoalDataset
 from harness.data.loaders import load_d4rl_hdf5
 from harness.data.maze import Maze
-from harness.errors import DatasetError, HarnessError
+from harness.errors import DatasetError
 from harness.paths import atomic_path, data_dir
 from harness.suite import EvalTask
 from suites import generation, locomaze
@@ -392,7 +392,7 @@ class D4RLProtocolEvalEnv:
 
 
 @dataclass(frozen=True)
-class GeneratedD4RL:
+class GeneratedD4RL(locomaze.MazeTaskFamily):
     """The tasks `antmaze-{maze}-{kind}-gen`: D4RL-protocol data generated on first use and cached as D4RL HDF5
     under $HARNESS_HOME/data/antmaze-d4rl-gen/, read back by `load_d4rl_hdf5`; a damaged cached file is
     named in one line and generated again."""
@@ -402,23 +402,6 @@ class GeneratedD4RL:
 
     def _index(self) -> dict[str, tuple[str, str]]:
         return {f"antmaze-{m}-{k}{self.suffix}": (m, k) for m in MAZES for k in KINDS}
-
-    @property
-    def tasks(self) -> tuple[str, ...]:
-        return tuple(self._index())
-
-    def owns(self, task: str) -> bool:
-        return task in self._index()
-
-    def beyond_medium(self, train_steps: int, eval_every: int) -> dict[str, tuple[int, int]]:
-        """`Profile.task_budgets` giving every task of the mazes larger than medium this budget."""
-        return locomaze.budgets_beyond_medium(self._index(), train_steps, eval_every)
-
-    def parse(self, task: str) -> tuple[str, str]:
-        """(maze, kind) of `task`."""
-        if not self.owns(task):
-            raise HarnessError(f"unknown task {task!r}; valid choices: {', '.join(self.tasks)}")
-        return self._index()[task]
 
     def d4rl_task(self, task: str) -> str:
         """The D4RL task `task` stands for (whose per-task settings it takes)."""

@@ -344,16 +344,33 @@ class LocoMazeEvalEnv:
 # ---------------------------------------------------------------- a family of generated tasks
 
 
-def budgets_beyond_medium(
-    index: dict[str, tuple[str, str]], train_steps: int, eval_every: int
-) -> dict[str, tuple[int, int]]:
-    """`Profile.task_budgets` giving this budget to every task of `index` (task -> (maze, kind)) whose maze is
-    larger than medium."""
-    return {t: (train_steps, eval_every) for t, (maze, _) in index.items() if maze != "medium"}
+class MazeTaskFamily:
+    """What every family of maze tasks has, given its `_index()` (task -> (maze, kind)): the task names,
+    membership, the budgets of the mazes beyond medium, and a task's (maze, kind)."""
+
+    def _index(self) -> dict[str, tuple[str, str]]:
+        raise NotImplementedError
+
+    @property
+    def tasks(self) -> tuple[str, ...]:
+        return tuple(self._index())
+
+    def owns(self, task: str) -> bool:
+        return task in self._index()
+
+    def beyond_medium(self, train_steps: int, eval_every: int) -> dict[str, tuple[int, int]]:
+        """`Profile.task_budgets` giving every task of the mazes larger than medium this budget."""
+        return {t: (train_steps, eval_every) for t, (maze, _) in self._index().items() if maze != "medium"}
+
+    def parse(self, task: str) -> tuple[str, str]:
+        """(maze, kind) of `task`."""
+        if not self.owns(task):
+            raise HarnessError(f"unknown task {task!r}; valid choices: {', '.join(self.tasks)}")
+        return self._index()[task]
 
 
 @dataclass(frozen=True)
-class GeneratedMazes:
+class GeneratedMazes(MazeTaskFamily):
     """The generated tasks `{prefix}-{maze}-{kind}` of one locomotion agent in every declared maze (MAZES, read
     when asked): data, envs, evaluation, the mazes' settings rows.
 
@@ -370,23 +387,6 @@ class GeneratedMazes:
     def _index(self) -> dict[str, tuple[str, str]]:
         """task -> (maze, kind), in the order of MAZES and DATASET_TYPES."""
         return {f"{self.prefix}-{m.name}-{k}": (m.name, k) for m in MAZES for k in DATASET_TYPES}
-
-    @property
-    def tasks(self) -> tuple[str, ...]:
-        return tuple(self._index())
-
-    def owns(self, task: str) -> bool:
-        return task in self._index()
-
-    def beyond_medium(self, train_steps: int, eval_every: int) -> dict[str, tuple[int, int]]:
-        """`Profile.task_budgets` giving every task of the mazes larger than medium this budget."""
-        return budgets_beyond_medium(self._index(), train_steps, eval_every)
-
-    def parse(self, task: str) -> tuple[str, str]:
-        """(maze, kind) of `task`."""
-        if not self.owns(task):
-            raise HarnessError(f"unknown task {task!r}; valid choices: {', '.join(self.tasks)}")
-        return self._index()[task]
 
     def settings(self) -> SettingsTable:
         """The rows each task takes from its maze: PROTOCOL_SETTINGS, then its declaration's `settings`."""
