@@ -10,6 +10,7 @@ asks `isinstance(suite, Capability)` whether a suite has one (they are runtime-c
   FetchesData          `fetch(task)`: `harness data fetch` downloads the task's data
   TrainsExperts        `experts`, `train_expert(...)`: `harness data expert NAME` retrains a data-collection
                        controller the suite generates its data with
+  NamesDataSources     `data_source(task)`: where a task's data come from (`harness list tasks`)
   StandsInForPublished `published_task(task)`: the published task whose protocol a task's data made here
                        follow (antmaze's *-gen: D4RL's), so `--reference` sets that task's number beside it
   ReportsSubTasks      `sub_tasks(env)`: which of the goal's conditions hold (`harness rollouts` lists them)

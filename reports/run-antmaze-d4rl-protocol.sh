@@ -3,9 +3,9 @@
 # skipped, so rerunning after a stop goes on where it left off). STAGE picks one:
 #   calibration  HIQL on antmaze-ultra-diverse-gen, 1 seed, 500k updates evaluated every 25k: where its curve
 #                leaves 0 sets the ultra tasks' cpu budget (about 2.4 h on one core by `--dry-run`).
-#   table        the Table 1 grid, HIQL and RD-HRL first (the issue's order when the whole grid passes about
-#                30 machine-hours: `--dry-run` prices it at 49): medium and large 3 seeds, ultra 5 seeds; then
-#                GCBC and GC-IQL on medium and large, 3 seeds.
+#   table        the Table 1 grid, HIQL and RD-HRL first (they carry the paper's claims; `--dry-run` prices
+#                the whole grid at about 25 machine-hours, 49 h of cell time): medium and large 3 seeds, ultra
+#                5 seeds; then GCBC and GC-IQL on medium and large, 3 seeds. Run it after the calibration.
 # RD-HRL runs as its default stands when the cell starts (the fidelity issue's decision): run the table after it.
 # CODE=DIR runs the code of another checkout (a git worktree at a fixed commit); rows go to this checkout.
 # Tables: reports/make-antmaze-d4rl-protocol.sh.

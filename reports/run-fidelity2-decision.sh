@@ -4,7 +4,8 @@
 # state (the residual head with the new TE), and HIQL seeds 3-4 (seeds 0-2 are fidelity2-ti's, same machine kind).
 # CODE=DIR runs the code of another checkout (a git worktree at a fixed commit, so that edits in this one do not
 # reach cells that start later); the rows go to this checkout's run dir. Tables: reports/make-fidelity2.sh.
-# STAGE=categorical runs only the fourth arm, the categorical head with class g weighed by Eq. 10, 5 seeds.
+# STAGE=categorical runs only the fourth arm, the categorical head with class g weighed by Eq. 10, seeds
+# SEEDS (default 0,1,2,3,4).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=$PWD/reports/runs/fidelity2-decision-pointmaze-large-stitch

@@ -207,7 +207,7 @@ def test_generated_stand_ins_get_the_published_tasks_number_and_say_so(
     assert table.loc["antmaze-ultra-play-gen", ("mean", "rdhrl (published)")] == 72.9
     assert np.isnan(table.loc["antmaze-large-navigate", ("mean", "rdhrl (published)")])
     text = report.render_report([run], ReportOptions(reference="paper", stats=False))
-    assert "Rows antmaze-ultra-play-gen (antmaze-ultra-play): the published number is the paper's" in text
+    assert "Tasks antmaze-ultra-play-gen (antmaze-ultra-play): the published number is the paper's" in text
     assert "| antmaze-ultra-play-gen | **15.0 ± 7.1** | **15.0 ± 7.1** | 39.2 ± 14.8 | 72.9 ± 5.1 |" in text
 
 

@@ -133,7 +133,7 @@ def reference_caption(
     stood = [f"{task} ({stand_in[task]})" for task in rows.index if task in stand_in and shown[task]]
     if stood:
         caption += (
-            f" Rows {', '.join(stood)}: the published number is the paper's on the task in brackets, on its own "
-            "file; these rows' data are made here by that task's protocol, so the two are separate measurements."
+            f" Tasks {', '.join(stood)}: the published number is the paper's on the task in brackets, on its own "
+            "file; these tasks' data are made here by that task's protocol, so the two are separate measurements."
         )
     return caption
