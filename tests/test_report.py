@@ -206,6 +206,9 @@ def test_generated_stand_ins_get_the_published_tasks_number_and_say_so(
     table = report.add_reference(report.summary_table(selected), "main", "paper", report.stand_ins(selected))
     assert table.loc["antmaze-ultra-play-gen", ("mean", "rdhrl (published)")] == 72.9
     assert np.isnan(table.loc["antmaze-large-navigate", ("mean", "rdhrl (published)")])
+    by_algo = report.summary_table(selected, "algo", "task")  # --rows algo: the tasks are the columns
+    by_algo = report.add_reference(by_algo, "main", "paper", report.stand_ins(selected))
+    assert by_algo.loc["hiql (published)", ("mean", "antmaze-ultra-play-gen")] == 39.2
     text = report.render_report([run], ReportOptions(reference="paper", stats=False))
     assert "Tasks antmaze-ultra-play-gen (antmaze-ultra-play): the published number is the paper's" in text
     assert "| antmaze-ultra-play-gen | **15.0 ± 7.1** | **15.0 ± 7.1** | 39.2 ± 14.8 | 72.9 ± 5.1 |" in text
