@@ -32,7 +32,8 @@ decision() {
                --pair "RD-HRL (TE at entries),HIQL")
   if has_rows "$1" "${task}__rdhrl__ti_head-categorical,ti_goal_class_weight-eq10__*"; then
     arms+=(--arm "rdhrl[ti_head=categorical,ti_goal_class_weight=eq10]=RD-HRL (categorical head with class g by Eq. 10)")
-    pairs+=(--pair "RD-HRL (categorical head with class g by Eq. 10),RD-HRL (TE at entries)"
+    pairs+=(--pair "RD-HRL (categorical head with class g by Eq. 10),RD-HRL (TE at every state)"
+            --pair "RD-HRL (categorical head with class g by Eq. 10),RD-HRL (TE at entries)"
             --pair "RD-HRL (categorical head with class g by Eq. 10),HIQL")
   fi
   .venv/bin/harness report "$@" \
