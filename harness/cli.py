@@ -145,15 +145,16 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
         raise HarnessError(f"--acting takes FIELD=V, got {', '.join(bad)}")
     acting = dict(a.split("=", 1) for a in args.acting)  # typed by the config (Algorithm.acting_config)
     if args.summary:
-        if args.out:
-            raise HarnessError("--summary draws nothing: drop --out")
+        if args.out or args.pick:
+            raise HarnessError("--summary draws nothing: drop --out and --pick")
         stall = STALL_CELLS if args.stall_cells is None else args.stall_cells
         print(rollouts_summary(Path(args.run_dir), args.cell, args.step, args.episodes, stall, acting))
         return 0
     if args.stall_cells is not None or len(args.cell) != 1 or not args.out:
         raise HarnessError("a figure is of one --cell, to --out PNG; --summary takes several and --stall-cells")
-    episodes = 5 if args.episodes is None else args.episodes
-    print(rollouts_report(Path(args.run_dir), args.cell[0], args.step, episodes, Path(args.out), acting))
+    pick = [k for k in (args.pick or "").split(",") if k]
+    episodes = 5 if args.episodes is None and not pick else args.episodes  # --pick: among all of them
+    print(rollouts_report(Path(args.run_dir), args.cell[0], args.step, episodes, Path(args.out), acting, pick))
     return 0
 
 
@@ -438,7 +439,7 @@ def build_parser() -> argparse.ArgumentParser:
     ro.add_argument(
         "--episodes",
         type=int,
-        help="episodes, round-robin over the evaluation tasks (default 5; --summary: all of its evaluation's)",
+        help="episodes, round-robin over the evaluation tasks (default 5; --summary, --pick: all of its evaluation's)",
     )
     ro.add_argument("--out", help="output PNG (required, but with --summary)")
     ro.add_argument(
@@ -446,6 +447,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="draw nothing: one Markdown line per cell of its episodes aggregated (succeeded, failed-episode steps, "
         "the share of those steps with each target in a wall, stalled failures, each target's share of steps at g)",
+    )
+    ro.add_argument(
+        "--pick",
+        metavar="KINDS",
+        help="draw only the first solved and/or failed episode (solved,failed) among those replayed "
+        "(default with it: all of the evaluation's episodes)",
     )
     ro.add_argument(
         "--stall-cells",

@@ -12,7 +12,7 @@ evaluation episodes at that step (same env seeds), so a figure shows exactly wha
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -257,15 +257,42 @@ def _check_episodes(episodes: int | None) -> None:
         raise HarnessError(f"--episodes must be at least 1, got {episodes}")
 
 
+PICKS: dict[str, Callable[[Episode], bool]] = {
+    "solved": lambda ep: ep.success_step is not None,
+    "failed": lambda ep: ep.success_step is None,
+}
+
+
+def pick_episodes(episodes: list[Episode], kinds: Sequence[str]) -> tuple[list[int], list[str]]:
+    """The index of the first episode of each kind in `kinds` (PICKS), in that order, and the kinds no
+    episode is."""
+    unknown = [k for k in kinds if k not in PICKS]
+    if unknown:
+        raise HarnessError(f"--pick takes {' or '.join(PICKS)} (comma-separated), got {', '.join(unknown)}")
+    found = {k: next((i for i, ep in enumerate(episodes) if PICKS[k](ep)), None) for k in kinds}
+    return [i for i in found.values() if i is not None], [k for k, i in found.items() if i is None]
+
+
 def rollouts_report(
-    run_dir: Path, cell_id: str, step: int | None, episodes: int, out: Path, acting: dict[str, Any] | None = None
+    run_dir: Path,
+    cell_id: str,
+    step: int | None,
+    episodes: int | None,
+    out: Path,
+    acting: dict[str, Any] | None = None,
+    pick: Sequence[str] = (),
 ) -> str:
     """Replay and draw `episodes` evaluation episodes of a cell's checkpoint (with the acting-only fields
-    `acting`, as `replay` has them); one summary line each."""
+    `acting`, as `replay` has them; None: all its evaluation's); one summary line each. `pick`: draw only the
+    first episode of each of these kinds (`pick_episodes`), numbered as the evaluation ran them."""
     _check_episodes(episodes)
     recorded, maze, saved_step = replay(run_dir, cell_id, step, episodes, acting)
-    plot_episodes(recorded, maze, f"{cell_id} at step {saved_step}", out)
-    lines = [ep.summary(maze) for ep in recorded]
+    chosen, missing = pick_episodes(recorded, pick) if pick else (list(range(len(recorded))), [])
+    if not chosen:
+        raise HarnessError(f"no {' or '.join(missing)} episode among the {len(recorded)} replayed: nothing to draw")
+    plot_episodes([recorded[i] for i in chosen], maze, f"{cell_id} at step {saved_step}", out)
+    lines = [f"episode {i}: {recorded[i].summary(maze)}" for i in chosen]
+    lines += [f"no {kind} episode among the {len(recorded)} replayed" for kind in missing]
     return "\n".join(
         [*lines, f"{sum(e.success_step is not None for e in recorded)}/{len(recorded)} succeeded; wrote {out}"]
     )

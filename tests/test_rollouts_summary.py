@@ -1,6 +1,6 @@
 """`harness rollouts --summary`: hand-made episodes in a hand-made maze, aggregated per cell (successes, failed
 steps, each target's share of them in a wall, stalled failures, each target's share of all steps at the goal), and the
-command's one-line errors."""
+command's one-line errors; `--pick`: the first solved and failed episodes drawn."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ import pytest
 from harness import rollouts
 from harness.cli import main
 from harness.data.maze import Maze
-from harness.rollouts import Episode, summarize, summary_table
+from harness.errors import HarnessError
+from harness.rollouts import Episode, pick_episodes, summarize, summary_table
 
 # one free cell (1, 1) of side 4 centred at (0, 0), walls all round: (4, 0) is in a wall, (0, 0) is not
 MAZE = Maze(np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]]), 4.0, 4.0)
@@ -90,3 +91,39 @@ def test_the_command(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: py
         assert main(["rollouts", str(tmp_path), "--cell", "a", *extra]) == 2
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_pick_episodes_finds_the_first_of_each_kind_in_the_order_asked() -> None:
+    eps = episodes()  # solved, failed, failed, failed
+    assert pick_episodes(eps, ["failed", "solved"]) == ([1, 0], [])
+    assert pick_episodes(eps[1:], ["solved", "failed"]) == ([0], ["solved"])
+    with pytest.raises(HarnessError, match="--pick takes solved or failed"):
+        pick_episodes(eps, ["won"])
+
+
+def test_the_command_draws_only_the_picked_episodes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setenv("HARNESS_HOME", str(tmp_path / "home"))
+    drawn: list[list[str]] = []
+    asked: list[int | None] = []
+
+    def replay(run_dir: Path, cell_id: str, step: int | None, n: int | None, acting: dict) -> tuple:
+        asked.append(n)
+        return episodes()[1:] if cell_id == "lost" else episodes(), MAZE, 1000
+
+    monkeypatch.setattr(rollouts, "replay", replay)
+    monkeypatch.setattr(rollouts, "plot_episodes", lambda eps, maze, title, out: drawn.append([e.task for e in eps]))
+    fig = str(tmp_path / "x.png")
+    assert main(["rollouts", str(tmp_path), "--cell", "a", "--pick", "failed,solved", "--out", fig]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert drawn == [["task2", "task1"]] and asked == [None]  # --pick replays all of the evaluation's episodes
+    assert out[0].startswith("episode 1: task2: failed after 300 steps") and out[1].startswith("episode 0: task1")
+    assert out[2] == f"1/4 succeeded; wrote {fig}"
+    assert main(["rollouts", str(tmp_path), "--cell", "lost", "--pick", "solved,failed", "--out", fig]) == 0
+    assert "no solved episode among the 3 replayed" in capsys.readouterr().out
+    assert main(["rollouts", str(tmp_path), "--cell", "lost", "--pick", "solved", "--out", fig]) == 2
+    err = capsys.readouterr().err
+    assert "no solved episode among the 3 replayed: nothing to draw" in err and len(err.strip().splitlines()) == 1
+    assert main(["rollouts", str(tmp_path), "--cell", "a", "--summary", "--pick", "solved"]) == 2
+    assert "drop --out and --pick" in capsys.readouterr().err
