@@ -13,7 +13,7 @@ import argparse
 import os
 import time
 
-from harness.evaluate import Evaluator, episode_seed, rollout
+from harness.evaluate import Evaluator, episode_seed, rollout_steps
 from harness.plugin import Spec
 from harness.registry import get_algorithm, suite_of_task
 from harness.train import init_state, make_policy
@@ -54,11 +54,13 @@ def one_at_a_time(policy, suite, task: str, episodes: int) -> float:  # noqa: AN
 
     env = suite.make_env(task)
     tasks = suite.eval_tasks(task)
-    rollout(policy, [env], [tasks[0]], [0], jax.random.PRNGKey(0))  # warm up (batch of 1)
+    rollout_steps(policy, [env], [tasks[0]], [0], jax.random.PRNGKey(0))  # warm up (batch of 1)
     start, steps = time.perf_counter(), 0
     for i, task in enumerate(tasks):
         for e in range(episodes):
-            steps += rollout(policy, [env], [task], [episode_seed(0, i, e, 0)], jax.random.PRNGKey(e))[1]
+            steps += int(
+                rollout_steps(policy, [env], [task], [episode_seed(0, i, e, 0)], jax.random.PRNGKey(e))[1].sum()
+            )
     return steps / (time.perf_counter() - start)
 
 

@@ -343,11 +343,11 @@ def evaluation_parity(
     state, at = load_state(ResultsStore(run_dir), cell, step)
     algo, suite = get_algorithm(cell.algo), get_suite(cell.suite)
     ours = Evaluator(suite, cell.task, episodes or budget.eval_episodes, cell.seed)
-    if at in budget.eval_steps():  # the env seeds of the grid's own evaluation at that step
-        ours.count = budget.eval_steps().index(at)
+    # the env seeds of the grid's own evaluation at that step
+    evaluation = budget.eval_steps().index(at) if at in budget.eval_steps() else 0
     episodes = len(ours.plan) // len(ours.eval_tasks)
-    env_seeds = ours.env_seeds([cell.seed])
-    progress, lengths = ours.episodes(make_policy(algo, state), [cell.seed])
+    env_seeds = ours.env_seeds([cell.seed], evaluation)
+    progress, lengths = ours.episodes(make_policy(algo, state), [cell.seed], evaluation)
     agent = HarnessAgent(make_policy(algo, state), 1 if single_row else len(env_seeds))
     env_id = f"{cell.task.rsplit('-', 1)[0]}-v0"  # OGBench's env of a dataset: its name without the dataset type
     if env_id not in gymnasium.registry:

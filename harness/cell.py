@@ -18,7 +18,7 @@ import numpy as np
 from harness.data.dataset import GoalDataset
 from harness.data.samplers import device_tables
 from harness.errors import HarnessError
-from harness.evaluate import Evaluation, Evaluator, Policy
+from harness.evaluate import Evaluation, Evaluator
 from harness.plugin import Algorithm, Prepared, Spec
 from harness.registry import get_algorithm, get_suite
 from harness.results import Cell, ResultsStore, Row
@@ -191,13 +191,6 @@ def log_resumed(store: ResultsStore, cells: Sequence[Cell], step: int, node: str
             log.write(f"resumed from its step-{step} checkpoint on {node}\n")
 
 
-def evaluate_at(evaluator: Evaluator, index: int, policy: Policy, seeds: Sequence[int]) -> list[Evaluation]:
-    """`evaluator`'s evaluation number `index` of `seeds` (its env seeds and keys are the index-th evaluation's,
-    whatever it evaluated before): a resumed cell gets the episodes it would have got running through."""
-    evaluator.count = index
-    return evaluator.evaluate(policy, seeds)
-
-
 def seed_row(
     cell: Cell,
     step: int,
@@ -256,7 +249,7 @@ def run_group(
             if not live:
                 return
             step, policy = eval_step, make_policy(algo, state, len(live) if grouped else None)
-            results = evaluate_at(evaluator, index, policy, [c.seed for c in live])
+            results = evaluator.evaluate(policy, [c.seed for c in live], index)
             watch.lap("eval")
             for cell, i, result, one in zip(live, kept, results, seed_states(state, key, grouped)):
                 row = seed_row(cell, step, result, metrics[i], budget, watch, carried[cell.cell_id], node)

@@ -18,7 +18,7 @@ Recorder = Callable[[np.ndarray, dict[str, np.ndarray], np.ndarray], None]
 
 
 class Policy(Protocol):
-    """What `rollout` needs of a policy (harness.train.Policy is one). `seeds` is None for one
+    """What `rollout_steps` needs of a policy (harness.train.Policy is one). `seeds` is None for one
     seed's policy, K for a seed group's, which then takes one key per seed."""
 
     targets: dict[str, np.ndarray]
@@ -61,7 +61,11 @@ def rollout_steps(
     rows: Sequence[int] | None = None,
     width: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """`rollout`, with the number of env steps of each episode.
+    """Run one episode in each env (env i on tasks[i] with seeds[i]) in lockstep; each episode's final progress
+    and env steps. `key` is a key, or one key per seed for a seed group's policy.
+
+    `recorder(obs, targets, done)`, if given, sees every step's observations (before acting), the policy's
+    intermediate targets for them and which episodes were already over.
 
     `rows`, `width`: the episodes take these rows of a `width`-row batch (default: rows 0..n-1 of n); the
     other rows start as the first episode does, are over from the start and never step. A policy acts row
@@ -92,23 +96,6 @@ def rollout_steps(
     return progress[rows], steps[rows]
 
 
-def rollout(
-    policy: Policy,
-    envs: Sequence[EvalEnv],
-    tasks: Sequence[EvalTask],
-    seeds: Sequence[int],
-    key: jax.Array,
-    recorder: Recorder | None = None,
-) -> tuple[np.ndarray, int]:
-    """Run one episode in each env (env i on tasks[i] with seeds[i]) in lockstep; final progress and
-    the env steps taken. `key` is a key, or one key per seed for a seed group's policy.
-
-    `recorder(obs, targets, done)`, if given, sees every step's observations (before acting), the
-    policy's intermediate targets for them and which episodes were already over."""
-    progress, steps = rollout_steps(policy, envs, tasks, seeds, key, recorder)
-    return progress, int(steps.sum())
-
-
 def episode_plan(n_tasks: int, episodes_per_task: int) -> list[tuple[int, int]]:
     """(task index, episode) of each row of one seed's evaluation batch, in row order: task-major."""
     return [(i, e) for i in range(n_tasks) for e in range(episodes_per_task)]
@@ -137,24 +124,25 @@ class Evaluator:
         self.plan = [(i, self.eval_tasks[i], e) for i, e in episode_plan(len(self.eval_tasks), episodes_per_task)]
         self.wave = wave_size(len(self.plan), len(self.cell_seeds), eval_env_cap(suite))
         self.envs = {s: [suite.make_env(task) for _ in range(self.wave)] for s in self.cell_seeds}
-        self.count = 0
 
-    def __call__(self, policy: Policy) -> Evaluation:
+    def __call__(self, policy: Policy, evaluation: int = 0) -> Evaluation:
         """Evaluate one seed's policy (the evaluator's only seed)."""
-        (result,) = self.evaluate(policy, self.cell_seeds)
+        (result,) = self.evaluate(policy, self.cell_seeds, evaluation)
         return result
 
-    def env_seeds(self, seeds: Sequence[int]) -> list[int]:
-        """The env seed of every episode of the next evaluation of `seeds`, in plan order per seed."""
-        return [episode_seed(s, i, e, self.count) for s in seeds for i, _, e in self.plan]
+    def env_seeds(self, seeds: Sequence[int], evaluation: int) -> list[int]:
+        """The env seed of every episode of evaluation number `evaluation` of `seeds`, in plan order per seed."""
+        return [episode_seed(s, i, e, evaluation) for s in seeds for i, _, e in self.plan]
 
-    def episodes(self, policy: Policy, seeds: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
-        """One evaluation of `seeds`: each episode's final progress and env steps, as `env_seeds` orders them.
+    def episodes(self, policy: Policy, seeds: Sequence[int], evaluation: int) -> tuple[np.ndarray, np.ndarray]:
+        """Evaluation number `evaluation` of `seeds` (a cell's index-th evaluation: its env seeds and keys are
+        that evaluation's whatever ran before, so a resumed cell gets the episodes it would have got running
+        through): each episode's final progress and env steps, as `env_seeds` orders them.
 
         Each episode keeps the row of the one-batch layout (seed-major, plan order) whatever its wave, so
         waves give the results of one batch."""
-        keys = jnp.stack([jax.random.PRNGKey(episode_seed(s, 0, 0, self.count)) for s in seeds])
-        env_seeds = np.array(self.env_seeds(seeds)).reshape(len(seeds), -1)
+        keys = jnp.stack([jax.random.PRNGKey(episode_seed(s, 0, 0, evaluation)) for s in seeds])
+        env_seeds = np.array(self.env_seeds(seeds, evaluation)).reshape(len(seeds), -1)
         layout = np.arange(env_seeds.size).reshape(env_seeds.shape)
         progress, steps = np.zeros(env_seeds.shape), np.zeros(env_seeds.shape, int)
         for start in range(0, len(self.plan), self.wave):
@@ -170,12 +158,12 @@ class Evaluator:
                 width=layout.size,
             )
             progress[:, part], steps[:, part] = p.reshape(len(seeds), -1), n.reshape(len(seeds), -1)
-        self.count += 1
         return progress.ravel(), steps.ravel()
 
-    def evaluate(self, policy: Policy, seeds: Sequence[int]) -> list[Evaluation]:
-        """Evaluate `seeds` (some of the evaluator's; a group policy's seeds, in its order) at once."""
-        progress, steps = self.episodes(policy, seeds)
+    def evaluate(self, policy: Policy, seeds: Sequence[int], evaluation: int) -> list[Evaluation]:
+        """Evaluation number `evaluation` (`episodes`) of `seeds` (some of the evaluator's; a group policy's
+        seeds, in its order) at once."""
+        progress, steps = self.episodes(policy, seeds, evaluation)
         blocks = zip(progress.reshape(len(seeds), -1), steps.reshape(len(seeds), -1))
         return [self._evaluation(p, int(n.sum())) for p, n in blocks]
 

@@ -105,8 +105,8 @@ def reevaluate_cell(
     eval_s, score = 0.0, 0.0
     for index, step in enumerate(budget.eval_steps()):
         state = checkpoint_of(source, cell, step).replace(config=config)
-        clock, evaluator.count = time.time(), index  # the env seeds of that step's evaluation
-        result = evaluator(make_policy(algo, state))
+        clock = time.time()
+        result = evaluator(make_policy(algo, state), index)  # the env seeds of that step's evaluation
         eval_s += time.time() - clock
         out.write_row(reevaluated_row(new, rows[step], result.score, result.per_task, eval_s))
         score = result.score

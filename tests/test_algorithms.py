@@ -49,14 +49,12 @@ def test_baseline_learns_a_generated_task(name: str, medium_navigate) -> None:  
     state, key = init_state(algo, Spec(medium_navigate.obs_dim, 2), config, seed=0)
     evaluate = Evaluator(NEAR_GOALS, "pointmaze-medium-navigate", episodes_per_task=4, cell_seed=0)
     random = evaluate(RandomActions(2)).score
-    evaluate.count = 0  # the same episodes for each policy
     before = evaluate(make_policy(algo, state)).score
     trainer = Trainer(algo, config, tables, chunk=LEARNING_STEPS // 10 if algo.jax else 1)
     losses = []
     for step in range(0, LEARNING_STEPS, LEARNING_STEPS // 10 if algo.jax else 300):
         state, key, metrics = trainer.run(state, key, step, LEARNING_STEPS // 10 if algo.jax else 300)
         losses.append(_imitation_loss(metrics))
-    evaluate.count = 0  # same episodes as before training
     after = evaluate(make_policy(algo, state)).score
     print(f"{name}: untrained {before:.0f}%, random actions {random:.0f}%, trained {after:.0f}%")
     assert after >= random + 25.0, f"{name}: trained {after:.0f}% vs random actions {random:.0f}%"

@@ -67,7 +67,7 @@ def test_capped_evaluator_holds_few_envs_and_gives_the_one_batch_results(seeds: 
     results = []
     for suite in (one_batch, capped):
         evaluator = Evaluator(suite, "walk", 4, seeds)  # 2 tasks x 4 episodes per seed
-        results.append([evaluator.episodes(_ShapeDependentPolicy(), group) for _ in range(2)])
+        results.append([evaluator.episodes(_ShapeDependentPolicy(), group, e) for e in range(2)])
     assert one_batch.made == 8 * len(group)
     assert capped.made == len(group) * max(1, cap // len(group)) <= max(cap, len(group))
     for (p_one, n_one), (p_cap, n_cap) in zip(*results):
@@ -102,8 +102,7 @@ def test_a_replay_is_the_evaluations_own_episodes(
     monkeypatch.setattr(rollouts, "make_policy", lambda algo, state: _ShapeDependentPolicy())
     budget = Budget(train_steps=200, eval_every=100, eval_episodes=4)
     evaluator = Evaluator(suite, "walk", budget.eval_episodes, 5)
-    evaluator.count = 1  # the evaluation at step 200
-    progress, steps = evaluator.episodes(_ShapeDependentPolicy(), [5])
+    progress, steps = evaluator.episodes(_ShapeDependentPolicy(), [5], 1)  # the evaluation at step 200
     dataset = SimpleNamespace(meta={}, goal_index=np.array([0]))
     suite.made = 0
     replayed = rollouts.record_episodes(Cell("walk", "walk", "any", 5, "smoke"), budget, None, 200, episodes, dataset)

@@ -83,11 +83,9 @@ def test_rdhrl_learns_pointmaze(data: str, margin: float, request: pytest.Fixtur
     state, key = init_state(algo, Spec(ds.obs_dim, ds.action_dim, prep.info), cfg, 0)
     evaluate = Evaluator(MID_GOALS, "pointmaze-medium-navigate", episodes_per_task=4, cell_seed=0)
     random = evaluate(RandomActions(ds.action_dim)).score
-    evaluate.count = 0  # the same episodes for each policy
     before = evaluate(make_policy(algo, state)).score
     trainer = Trainer(algo, cfg, device_tables(ds, dict(prep.tables)), chunk=LEARN_STEPS // 4)
     state, key, metrics = trainer.run(state, key, 0, LEARN_STEPS)
-    evaluate.count = 0  # the same episodes as before training
     after = evaluate(make_policy(algo, state)).score
     print(f"rdhrl on {data}: {before:.0f}% -> {after:.0f}% after {LEARN_STEPS} steps; random actions {random:.0f}%")
     assert after >= random + margin, f"trained {after:.0f}% vs random actions {random:.0f}%"

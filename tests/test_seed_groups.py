@@ -172,7 +172,7 @@ def test_group_policy_acts_as_each_seed_alone(medium_navigate) -> None:  # noqa:
     state, _, _ = trainer.run(*init_state(algo, spec, config, [3, 4]), 0, 20)
     suite = ShortEpisodes(get_suite("pointmaze"), 100)
     group = Recording(make_policy(algo, state, 2))
-    both = Evaluator(suite, TASK, 1, [3, 4]).evaluate(group, [3, 4])
+    both = Evaluator(suite, TASK, 1, [3, 4]).evaluate(group, [3, 4], 0)
     episodes = len(group.obs[0]) // 2  # rows: seed 3's episodes, then seed 4's
     actions = {}
     for i, seed in enumerate((3, 4)):

@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from harness.errors import DatasetError, HarnessError
-from harness.evaluate import rollout
+from harness.evaluate import rollout_steps
 from harness.suite import EvalTask
 from suites import antmaze as A
 from suites import calvin as C
@@ -99,8 +99,8 @@ def _run_eval(policy, suite, task: str, envs, steps: int = 4) -> np.ndarray:  # 
     for env in envs:
         env.max_episode_steps = steps
     chosen = [tasks[i % len(tasks)] for i in range(len(envs))]
-    progress, env_steps = rollout(policy, envs, chosen, list(range(len(envs))), jax.random.PRNGKey(0))
-    assert 0 < env_steps <= steps * len(envs)
+    progress, env_steps = rollout_steps(policy, envs, chosen, list(range(len(envs))), jax.random.PRNGKey(0))
+    assert 0 < env_steps.sum() <= steps * len(envs)
     assert ((progress >= 0) & (progress <= 1)).all()
     assert 0.0 <= suite.score(progress) <= 100.0
     return progress
