@@ -122,7 +122,9 @@ def test_rollouts_draws_a_smoke_checkpoint(plugin_beside_hiql_and_rdhrl: Path, t
     ro = harness("rollouts", str(out), "--cell", cell, "--step", "100", "--episodes", "2", "--out", str(fig))
     assert ro.returncode == 0, ro.stderr[-2000:]
     lines = ro.stdout.splitlines()
-    assert lines[0].startswith("task1: ") and lines[1].startswith("task2: ") and "g^TI:" in lines[0]
+    assert (
+        lines[0].startswith("episode 0: task1: ") and lines[1].startswith("episode 1: task2: ") and "g^TI:" in lines[0]
+    )
     assert lines[-1].endswith(f"succeeded; wrote {fig}") and fig.stat().st_size > 20_000
     missing = harness("rollouts", str(out), "--cell", cell, "--step", "150", "--out", str(fig))
     assert missing.returncode == 2 and "saved steps: 100, 200" in missing.stderr
