@@ -263,12 +263,16 @@ PICKS: dict[str, Callable[[Episode], bool]] = {
 }
 
 
-def pick_episodes(episodes: list[Episode], kinds: Sequence[str]) -> tuple[list[int], list[str]]:
-    """The index of the first episode of each kind in `kinds` (PICKS), in that order, and the kinds no
-    episode is."""
+def _check_pick(kinds: Sequence[str]) -> None:
     unknown = [k for k in kinds if k not in PICKS]
     if unknown:
         raise HarnessError(f"--pick takes {' or '.join(PICKS)} (comma-separated), got {', '.join(unknown)}")
+
+
+def pick_episodes(episodes: list[Episode], kinds: Sequence[str]) -> tuple[list[int], list[str]]:
+    """The index of the first episode of each kind in `kinds` (PICKS), in that order, and the kinds no
+    episode is."""
+    _check_pick(kinds)
     found = {k: next((i for i, ep in enumerate(episodes) if PICKS[k](ep)), None) for k in kinds}
     return [i for i in found.values() if i is not None], [k for k, i in found.items() if i is None]
 
@@ -286,6 +290,7 @@ def rollouts_report(
     `acting`, as `replay` has them; None: all its evaluation's); one summary line each. `pick`: draw only the
     first episode of each of these kinds (`pick_episodes`), numbered as the evaluation ran them."""
     _check_episodes(episodes)
+    _check_pick(pick)  # before the replay, which takes minutes
     recorded, maze, saved_step = replay(run_dir, cell_id, step, episodes, acting)
     chosen, missing = pick_episodes(recorded, pick) if pick else (list(range(len(recorded))), [])
     if not chosen:

@@ -125,5 +125,8 @@ def test_the_command_draws_only_the_picked_episodes(
     assert main(["rollouts", str(tmp_path), "--cell", "lost", "--pick", "solved", "--out", fig]) == 2
     err = capsys.readouterr().err
     assert "no solved episode among the 3 replayed: nothing to draw" in err and len(err.strip().splitlines()) == 1
+    before = len(asked)
+    assert main(["rollouts", str(tmp_path), "--cell", "a", "--pick", "won", "--out", fig]) == 2
+    assert "--pick takes solved or failed" in capsys.readouterr().err and len(asked) == before  # no replay first
     assert main(["rollouts", str(tmp_path), "--cell", "a", "--summary", "--pick", "solved"]) == 2
     assert "drop --out and --pick" in capsys.readouterr().err
